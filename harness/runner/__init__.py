@@ -1,0 +1,1 @@
+"""Orchestration: suites (TOML) -> tasks -> executor -> SQLite store -> report / gate."""

@@ -1,0 +1,294 @@
+"""The three kinds of task, each the pipeline end to end for one configuration.
+
+``run_task(config) -> (metrics, error, seconds)`` never raises: a failing
+task returns its error text and the sweep goes on.
+
+* ``calibration`` — render (cached) -> curves (oracle truth + noise, or
+  automatic extraction) -> solver on the fitted curves -> angular error
+  against the true lens (raw and rotation-aligned, per field angle), centre
+  error, spherical residual on fitted and held-out curves, the approximation
+  floor of the solver's model family.
+* ``circle`` — image circle / optical centre by one method against the truth.
+* ``correction`` — correct the fisheye render (and its camera-motion
+  sequence) with the true or a recovered lens, at one scale with one method;
+  PSNR, SSIM, mosaic and flicker against the ground-truth reference render of
+  the same view and size, with the ground truth's own floor
+  (:func:`harness.metrics.sweep.run_scale_sweep` does the scoring).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import traceback
+
+import numpy as np
+
+CIRCLE_METHODS = ("tangent", "robust", "rac")
+
+
+def cache_dir() -> str | None:
+    return os.environ.get("HARNESS_CACHE_DIR") or None
+
+
+def _setup():
+    import harness  # noqa: F401
+
+    threads = os.environ.get("HARNESS_THREADS")
+    if threads:
+        import cv2
+        cv2.setNumThreads(int(threads))
+        from scenes import plugin
+        plugin.register()
+        import drjit as dr
+        dr.set_thread_count(int(threads))
+
+
+def run_task(config: dict):
+    t0 = time.perf_counter()
+    try:
+        _setup()
+        fn = KINDS[config["kind"]]
+        metrics = fn(config)
+        return metrics, None, time.perf_counter() - t0
+    except Exception as e:  # noqa: BLE001 - recorded with the task
+        tb = traceback.extract_tb(e.__traceback__)
+        where = f" [{os.path.basename(tb[-1].filename)}:{tb[-1].lineno}]" if tb else ""
+        msg = " ".join(str(e).split())[:500]
+        return None, f"{type(e).__name__}: {msg}{where}", time.perf_counter() - t0
+
+
+# -- shared pieces -------------------------------------------------------------
+def true_lens(cfg):
+    from harness import lens
+    return lens.preset(cfg["lens"], (cfg["size"], cfg["size"]), cfg["fov"])
+
+
+def _render_dirs():
+    c = cache_dir()
+    return os.path.join(c, "render") if c else None
+
+
+def render(cfg):
+    """The cached fisheye render of the task's scene through its true lens."""
+    from scenes.render import render_fisheye
+    return render_fisheye(cfg["scene"], true_lens(cfg), spp=cfg["spp"], seed=cfg["seed"],
+                          cache_dir=_render_dirs())
+
+
+def load_image(path):
+    import cv2
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise RuntimeError(f"cannot read {path}")
+    img = img.astype(np.float32) / (65535.0 if img.dtype == np.uint16 else 255.0)
+    if img.ndim == 3:
+        img = img[..., ::-1].copy()  # BGR -> RGB
+    return img
+
+
+def _json_cache(kind, key: dict, produce):
+    """Memoise ``produce()`` (JSON-able) on disk under the cache dir by ``key``."""
+    from .store import config_hash
+
+    root = cache_dir()
+    if not root:
+        return produce()
+    d = os.path.join(root, kind)
+    os.makedirs(d, exist_ok=True)
+    p = os.path.join(d, f"{config_hash(key)}.json")
+    if os.path.isfile(p):
+        with open(p) as fh:
+            return json.load(fh)
+    val = produce()
+    tmp = f"{p}.{os.getpid()}.tmp"
+    with open(tmp, "w") as fh:
+        json.dump(val, fh)
+    os.replace(tmp, p)
+    return val
+
+
+def solver_family(solver: str) -> str:
+    base = solver.split("+")[0]
+    return "paper_poly" if base == "paper" else base
+
+
+def split_holdout(curves, frac, seed):
+    """Deterministic split of the curves into fitted and held-out sets (family-stratified)."""
+    n = len(curves)
+    if frac <= 0 or n < 6:
+        return curves, None
+    rng = np.random.default_rng(seed + 7919)
+    held = []
+    for fam in np.unique(curves.families):
+        idx = np.nonzero(curves.families == fam)[0]
+        k = int(round(frac * len(idx))) if len(idx) >= 4 else 0
+        held += list(rng.choice(idx, k, replace=False)) if k else []
+    held = sorted(held)
+    fit = [i for i in range(n) if i not in set(held)]
+    return curves.subset(fit), (curves.subset(held) if held else None)
+
+
+def recover(cfg, solver, noise_px, lines="oracle", seed=0):
+    """Calibrate the task's render with ``solver``; return (lens, diagnostics, fitted, held, curves)."""
+    from solvers import oracle
+    from solvers.registry import solve
+
+    r = render(cfg)
+    if lines == "oracle":
+        curves = oracle.from_truth(r["truth.json"], sigma_px=noise_px, outlier_frac=cfg.get("outliers", 0.0), seed=seed)
+    else:
+        from solvers.extract import extract_curves
+        curves = extract_curves(load_image(r["image.png"]), seed=seed)
+    fit, held = split_holdout(curves, cfg.get("holdout", 0.2), seed)
+    res = solve(solver, curves=fit)
+    return res.lens, res.diagnostics, fit, held, curves
+
+
+# -- calibration ---------------------------------------------------------------
+def task_calibration(cfg):
+    from harness.metrics import accuracy
+
+    truth = true_lens(cfg)
+    t0 = time.perf_counter()
+    est, diag, fit, held, curves = recover(cfg, cfg["solver"], cfg["noise_px"], cfg["lines"], cfg["curve_seed"])
+    solve_time = diag.get("time_s", time.perf_counter() - t0)
+    out = {"n_curves": len(curves), "n_fitted": len(fit), "n_held": 0 if held is None else len(held),
+           "converged": bool(diag.get("converged", est is not None)), "reason": diag.get("reason"),
+           "iterations": diag.get("iterations"), "solve_time_s": float(solve_time)}
+    if est is None:
+        raise RuntimeError(f"solver returned no lens: {diag.get('reason')}")
+    e = accuracy.angular_error(truth, est)
+    ea = accuracy.angular_error(truth, est, align_rotation=True)
+    fam = solver_family(cfg["solver"])
+    floor = _json_cache("floor", {"lens": truth.to_dict(), "family": fam},
+                        lambda: {k: v for k, v in accuracy.approximation_floor(truth, fam).items() if k != "lens"})
+    out.update({
+        "centre_err_px": float(accuracy.centre_error_px(truth, est)),
+        "mean_arcmin": e["mean"], "p95_arcmin": e["p95"], "max_arcmin": e["max"], "coverage": e["coverage"],
+        "mean_aligned_arcmin": ea["mean"], "p95_aligned_arcmin": ea["p95"], "max_aligned_arcmin": ea["max"],
+        "by_field_angle": e["by_field_angle"],
+        "residual_fit_arcmin": accuracy.spherical_residual(est, fit),
+        "residual_held_arcmin": accuracy.spherical_residual(est, held) if held is not None else None,
+        "floor_arcmin": floor.get("mean"), "floor_p95_arcmin": floor.get("p95"),
+        "recovered_lens": est.to_dict(),
+    })
+    return out
+
+
+# -- circle --------------------------------------------------------------------
+def task_circle(cfg):
+    from solvers import circle
+
+    truth = true_lens(cfg)
+    r = render(cfg)
+    img = load_image(r["image.png"])
+    cx, cy, R = truth.image_circle()
+    t0 = time.perf_counter()
+    m = cfg["method"]
+    if m == "tangent":
+        ecx, ecy, eR = circle.circle_tangent(img)
+    elif m == "robust":
+        ecx, ecy, eR = circle.circle_robust(img)[:3]
+    elif m == "rac":
+        from solvers.rac import rac_centre
+        with open(r["truth.json"]) as fh:
+            tj = json.load(fh)
+        boards = tj.get("boards")
+        if not boards:
+            raise RuntimeError(f"rac needs a checkerboard scene (truth has no boards); scene is {cfg['scene']}")
+        b = boards[0]
+        img_pts = np.asarray(b["corners_px"], float)
+        obj = np.asarray(b.get("corners_board", b.get("corners_world")), float)
+        ok = np.all(np.isfinite(img_pts), 1)
+        ecx, ecy = rac_centre(img_pts[ok], obj[ok], init=(img.shape[1] / 2, img.shape[0] / 2))
+        eR = float("nan")
+    else:
+        raise ValueError(f"unknown circle method {m!r}; valid: {', '.join(CIRCLE_METHODS)}")
+    secs = time.perf_counter() - t0
+    return {"centre_err_px": float(math.hypot(ecx - cx, ecy - cy)),
+            "radius_err_px": float(abs(eR - R)) if math.isfinite(eR) else None,
+            "est_cx": float(ecx), "est_cy": float(ecy), "est_r": float(eR) if math.isfinite(eR) else None,
+            "true_cx": cx, "true_cy": cy, "true_r": R, "method_time_s": secs}
+
+
+# -- correction ----------------------------------------------------------------
+def task_correction(cfg):
+    from harness.metrics.sweep import SweepCase, run_scale_sweep
+    from scenes.render import render_sequence, render_view
+
+    from .. import lens as _lens
+
+    truth = true_lens(cfg)
+    r = render(cfg)
+    image = load_image(r["image.png"])
+    rd = _render_dirs()
+    spp, seed = cfg["spp"], cfg["seed"]
+
+    def reference(view):
+        return load_image(render_view(cfg["scene"], view, lens=truth, spp=spp, seed=seed, cache_dir=rd)["image.png"])
+
+    seq = ref_seq = None
+    if cfg.get("frames", 0) >= 2:
+        s = render_sequence(cfg["scene"], truth, frames=cfg["frames"], px_per_frame=cfg["motion_px"],
+                            spp=spp, seed=seed, cache_dir=rd, out_dir=_seq_dir(cfg, None))
+        seq = np.stack([load_image(p) for p in _frame_paths(s, "fisheye")])
+
+        def ref_seq(view):
+            s2 = render_sequence(cfg["scene"], truth, frames=cfg["frames"], px_per_frame=cfg["motion_px"],
+                                 view=view, spp=spp, seed=seed, cache_dir=rd, out_dir=_seq_dir(cfg, view))
+            return np.stack([load_image(p) for p in _frame_paths(s2, "view")])
+
+    recovered = {}
+    src = cfg["lens_source"]
+    if src != "true":
+        key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}
+        key.update(solver=src, noise=cfg["calib_noise_px"])
+        spec = _json_cache("recovered", key,
+                           lambda: recover(cfg, src, cfg["calib_noise_px"])[0].to_dict())
+        recovered[src] = _lens.from_dict(spec)
+    case = SweepCase(name=f"{cfg['scene']}/{cfg['lens']}", lens=truth, image=image, reference=reference,
+                     sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
+                     view_kwargs={"fov_deg": cfg["view_fov"]})
+    recs = run_scale_sweep([case], scales=[cfg["scale"]], methods=[cfg["method"]], progress=False)
+    mine = [x for x in recs if x.get("lens_source") == src and x.get("method") == cfg["method"]]
+    if not mine:
+        gt = [x for x in recs if x.get("error")]
+        raise RuntimeError(gt[0]["error"] if gt else "the sweep produced no record")
+    rec = mine[0]
+    if rec.get("error"):
+        raise RuntimeError(rec["error"])
+    keep = ("width", "height", "psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
+            "flicker_gt_change", "flicker_ratio", "flicker_change", "flicker_change_ratio",
+            "pan_flicker_ratio", "magnification_median", "seconds")
+    return {k: _finite_or_none(rec.get(k)) for k in keep if k in rec}
+
+
+def _frame_paths(seq, which):
+    """Frame image paths of a render_sequence result (``fisheye`` or ``view``)."""
+    frames = seq.get(which) if isinstance(seq, dict) else None
+    if not frames:
+        raise RuntimeError(f"render_sequence returned no {which} frames (keys: {sorted(seq)})")
+    return [f["image.png"] for f in frames]
+
+
+def _seq_dir(cfg, view):
+    """Where a sequence's frames are laid out (under the cache, or a temporary folder)."""
+    import tempfile
+
+    from .store import config_hash
+
+    key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov", "frames", "motion_px")}
+    key["view"] = None if view is None else view.to_dict()
+    root = cache_dir() or tempfile.gettempdir()
+    return os.path.join(root, "sequences", config_hash(key))
+
+
+def _finite_or_none(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None if v != v else (1e308 if v > 0 else -1e308)
+    return v
+
+
+KINDS = {"calibration": task_calibration, "circle": task_circle, "correction": task_correction}

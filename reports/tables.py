@@ -1,0 +1,98 @@
+"""Tables from flat task records: aggregation and Markdown / HTML / text rendering."""
+from __future__ import annotations
+
+import html
+import math
+from collections import defaultdict
+
+import numpy as np
+
+
+def _num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def fmt(v, digits=3):
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "inf" if v > 0 else ("nan" if v != v else "-inf")
+        a = abs(v)
+        if a != 0 and (a < 1e-3 or a >= 1e5):
+            return f"{v:.2e}"
+        return f"{v:.{digits}g}" if a < 1 else f"{v:.{max(digits, len(str(int(a))))}g}"
+    return str(v)
+
+
+def group(records, keys, metrics, agg="mean"):
+    """Rows ``keys + metrics`` averaged over the records sharing ``keys``.
+
+    Only records with ``status == 'ok'`` count; ``n`` is how many did and
+    ``failed`` how many of the group failed.
+    """
+    groups = defaultdict(list)
+    fails = defaultdict(int)
+    for r in records:
+        k = tuple(r.get(x) for x in keys)
+        if r.get("status") == "ok":
+            groups[k].append(r)
+        elif r.get("status") == "failed":
+            fails[k] += 1
+        else:
+            groups.setdefault(k, [])
+    rows = []
+    for k in sorted(set(groups) | set(fails), key=lambda t: tuple(_sortkey(x) for x in t)):
+        rs = groups.get(k, [])
+        row = dict(zip(keys, k))
+        row["n"] = len(rs)
+        row["failed"] = fails.get(k, 0)
+        for m in metrics:
+            vals = [r[m] for r in rs if _num(r.get(m))]
+            if not vals:
+                row[m] = None
+            elif agg == "max":
+                row[m] = float(np.max(vals))
+            else:
+                row[m] = float(np.mean(vals))
+        rows.append(row)
+    return rows
+
+
+def _sortkey(x):
+    if isinstance(x, (int, float)):
+        return (0, x, "")
+    return (1, 0, str(x))
+
+
+def markdown(rows, columns, headers=None):
+    if not rows:
+        return "_no results_\n"
+    headers = headers or columns
+    out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in columns) + "|"]
+    for r in rows:
+        out.append("| " + " | ".join(fmt(r.get(c)) for c in columns) + " |")
+    return "\n".join(out) + "\n"
+
+
+def html_table(rows, columns, headers=None):
+    if not rows:
+        return "<p><em>no results</em></p>"
+    headers = headers or columns
+    h = "".join(f"<th>{html.escape(x)}</th>" for x in headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt(r.get(c)))}</td>" for c in columns) + "</tr>"
+                   for r in rows)
+    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def text(rows, columns, headers=None):
+    if not rows:
+        return "(no results)"
+    headers = headers or columns
+    cells = [[fmt(r.get(c)) for c in columns] for r in rows]
+    w = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(headers)]
+    line = "  ".join(h.ljust(w[i]) for i, h in enumerate(headers))
+    return "\n".join([line, "  ".join("-" * x for x in w)] +
+                     ["  ".join(c[i].rjust(w[i]) if i >= 1 else c[i].ljust(w[i]) for i in range(len(c))) for c in cells])
