@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .errors import UsageError
+from .lens.base import NumpyOps
 
 
 def rotation(yaw_deg=0.0, pitch_deg=0.0, roll_deg=0.0) -> np.ndarray:
@@ -46,7 +47,7 @@ def rotation(yaw_deg=0.0, pitch_deg=0.0, roll_deg=0.0) -> np.ndarray:
 
 @dataclass(frozen=True)
 class View:
-    """Base class; subclasses implement :meth:`_local_rays` in the view frame."""
+    """Base class; subclasses implement :meth:`local_rays_xp` (view frame) and its inverse."""
 
     width: int
     height: int
@@ -77,17 +78,36 @@ class View:
         and a validity mask (False where the view has no ray)."""
         u = np.asarray(u, dtype=np.float64)
         v = np.asarray(v, dtype=np.float64)
-        d, ok = self._local_rays(u, v)
+        x, y, z = self.local_rays_xp(NumpyOps, u, v)
+        d = np.stack(np.broadcast_arrays(x, y, z), -1)
         d = d @ self.R.T
-        return d, ok
+        return d, np.ones(u.shape, bool)
+
+    def local_rays_xp(self, ops, u, v):  # pragma: no cover - abstract
+        """View-frame unit ray components ``(x, y, z)`` of output pixels ``u, v``.
+
+        Written with arithmetic and ``ops`` only (:class:`harness.lens.NumpyOps`
+        or the Dr.Jit namespace), so the renderer's reference sensors evaluate
+        this same formula.
+        """
+        raise NotImplementedError
+
+    def project(self, d_cam):
+        """Output pixels ``(N, 2)`` and ``valid (N,)`` of camera-frame directions:
+        the inverse of :meth:`rays_at`."""
+        d = np.asarray(d_cam, dtype=np.float64).reshape(-1, 3) @ self.R   # camera -> view frame
+        with np.errstate(invalid="ignore", divide="ignore"):
+            px, ok = self._local_project(d)
+        ok = ok & np.all(np.isfinite(px), axis=1)
+        return np.where(ok[:, None], px, np.nan), ok
+
+    def _local_project(self, d):  # pragma: no cover - abstract
+        raise NotImplementedError
 
     def rays(self):
         """Rays of every output pixel centre, ``(h, w, 3)``, and ``ok (h, w)``."""
         u, v = np.meshgrid(np.arange(self.width, dtype=np.float64), np.arange(self.height, dtype=np.float64))
         return self.rays_at(u, v)
-
-    def _local_rays(self, u, v):  # pragma: no cover - abstract
-        raise NotImplementedError
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, **asdict(self)}
@@ -123,12 +143,17 @@ class PerspectiveView(View):
     def vfov_deg(self) -> float:
         return 2 * math.degrees(math.atan((self.height / 2.0) / self.focal))
 
-    def _local_rays(self, u, v):
+    def local_rays_xp(self, ops, u, v):
         cx, cy = self.centre
         f = self.focal
-        d = np.stack([(u - cx) / f, (v - cy) / f, np.ones_like(u)], -1)
-        d /= np.linalg.norm(d, axis=-1, keepdims=True)
-        return d, np.ones(u.shape, bool)
+        x, y = (u - cx) / f, (v - cy) / f
+        n = ops.sqrt(x * x + y * y + 1.0)
+        return x / n, y / n, 1.0 / n
+
+    def _local_project(self, d):
+        ok = d[:, 2] > 1e-12
+        cx, cy = self.centre
+        return np.stack([cx + self.focal * d[:, 0] / d[:, 2], cy + self.focal * d[:, 1] / d[:, 2]], 1), ok
 
 
 @dataclass(frozen=True)
@@ -143,15 +168,21 @@ class EquirectView(View):
             raise UsageError(f"equirect view: spans must be in (0, 360] deg, got {self.fov_deg:g} x {self.vfov_deg:g}")
 
     def angles(self, u, v):
-        lam = math.radians(self.fov_deg) * ((u + 0.5) / self.width - 0.5)
-        beta = math.radians(self.vfov_deg) * ((v + 0.5) / self.height - 0.5)
+        lam = math.radians(self.fov_deg) * ((u + 0.5) * (1.0 / self.width) - 0.5)
+        beta = math.radians(self.vfov_deg) * ((v + 0.5) * (1.0 / self.height) - 0.5)
         return lam, beta
 
-    def _local_rays(self, u, v):
+    def local_rays_xp(self, ops, u, v):
         lam, beta = self.angles(u, v)
-        cb = np.cos(beta)
-        d = np.stack([cb * np.sin(lam), np.sin(beta), cb * np.cos(lam)], -1)
-        return d, np.ones(np.shape(u), bool)
+        cb = ops.cos(beta)
+        return cb * ops.sin(lam), ops.sin(beta), cb * ops.cos(lam)
+
+    def _local_project(self, d):
+        lam = np.arctan2(d[:, 0], d[:, 2])
+        beta = np.arctan2(d[:, 1], np.hypot(d[:, 0], d[:, 2]))
+        u = (lam / math.radians(self.fov_deg) + 0.5) * self.width - 0.5
+        v = (beta / math.radians(self.vfov_deg) + 0.5) * self.height - 0.5
+        return np.stack([u, v], 1), np.hypot(d[:, 0], d[:, 2]) > 1e-12
 
 
 @dataclass(frozen=True)
@@ -166,13 +197,19 @@ class CylindricalView(View):
             raise UsageError(f"cylindrical view: need fov in (0, 360] and vfov in (0, 180) deg, "
                              f"got {self.fov_deg:g} x {self.vfov_deg:g}")
 
-    def _local_rays(self, u, v):
-        lam = math.radians(self.fov_deg) * ((u + 0.5) / self.width - 0.5)
-        t = math.tan(math.radians(self.vfov_deg) / 2.0)
-        y = 2 * t * ((v + 0.5) / self.height - 0.5)
-        d = np.stack([np.sin(lam), y, np.cos(lam)], -1)
-        d /= np.linalg.norm(d, axis=-1, keepdims=True)
-        return d, np.ones(np.shape(u), bool)
+    def local_rays_xp(self, ops, u, v):
+        lam = math.radians(self.fov_deg) * ((u + 0.5) * (1.0 / self.width) - 0.5)
+        y = 2.0 * math.tan(math.radians(self.vfov_deg) / 2.0) * ((v + 0.5) * (1.0 / self.height) - 0.5)
+        x, z = ops.sin(lam), ops.cos(lam)
+        n = ops.sqrt(x * x + y * y + z * z)
+        return x / n, y / n, z / n
+
+    def _local_project(self, d):
+        lam = np.arctan2(d[:, 0], d[:, 2])
+        rho = np.hypot(d[:, 0], d[:, 2])
+        u = (lam / math.radians(self.fov_deg) + 0.5) * self.width - 0.5
+        v = (d[:, 1] / rho / (2 * math.tan(math.radians(self.vfov_deg) / 2)) + 0.5) * self.height - 0.5
+        return np.stack([u, v], 1), rho > 1e-12
 
 
 CUBE_FACES = {  # (yaw, pitch) of each face's axis
