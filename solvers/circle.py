@@ -1,0 +1,371 @@
+"""The image circle of a fisheye image: the paper's tangent method and a robust fit.
+
+* :func:`circle_tangent` is the paper's procedure (method.md, "Centre and
+  radius of the image circle"): threshold the fisheye region, take its
+  leftmost/rightmost columns and top/bottom rows (the four tangents), and read
+  the centre and radius off them.  Integer tangents, so at best +-0.5 px, and
+  biased wherever the rim of the disc is dark (the ``darkroom`` scene).
+* :func:`circle_robust` finds sub-pixel rim edge points (gradient maxima
+  along the gradient, gradient pointing into the disc), hypothesises circles
+  from pairs of points and their normals (RANSAC, seeded), keeps the one with
+  the most aligned inliers whose outside is dark, and refines it by geometric
+  least squares.  Only the visible part of the rim is needed.
+
+Both take a grey or colour image (uint8, uint16 or float) and return
+``(cx, cy, R)`` in OpenCV pixel coordinates; they raise
+:class:`harness.errors.UsageError` when no image circle is found.
+"""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+from scipy.optimize import least_squares
+
+from harness.errors import UsageError
+
+
+def to_grey(image) -> np.ndarray:
+    """The image as float32 grey in [0, 1] (BGR colour is averaged)."""
+    im = np.asarray(image)
+    if im.ndim == 3:
+        im = im[..., :3].mean(axis=2) if im.shape[2] >= 3 else im[..., 0]
+    if im.ndim != 2 or im.size == 0:
+        raise UsageError(f"expected a 2-D grey or colour image, got shape {np.shape(image)}")
+    if np.issubdtype(im.dtype, np.integer):
+        return im.astype(np.float32) / float(np.iinfo(im.dtype).max)
+    im = im.astype(np.float32)
+    mx = float(np.nanmax(im)) if im.size else 1.0
+    return im / mx if mx > 1.0 else im
+
+
+# -- (a) the paper's tangents ------------------------------------------------------------------
+
+def fisheye_mask(grey: np.ndarray, rel=0.15) -> np.ndarray:
+    """Threshold the fisheye region: pixels brighter than ``dark + rel*(bright - dark)``.
+
+    ``dark``/``bright`` are the 1st and 90th percentiles; small specks are
+    removed by a 3x3 opening and only the largest connected region is kept.
+    """
+    dark, bright = np.percentile(grey, [1, 90])
+    if bright - dark < 1e-3:
+        raise UsageError("no image circle: the image has no contrast")
+    m = (grey > dark + rel * (bright - dark)).astype(np.uint8)
+    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    if n < 2:
+        raise UsageError("no image circle: nothing above the fisheye-region threshold")
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return lab == k
+
+
+def circle_tangent(image, rel=0.15):
+    """The paper's image circle: centre and radius from the region's four tangents.
+
+    Parameters
+    ----------
+    image : array
+        Grey or colour fisheye image.
+    rel : float
+        Threshold of the fisheye region, as a fraction between the dark and
+        bright levels (see :func:`fisheye_mask`).
+
+    Returns
+    -------
+    (cx, cy, R) : floats
+        Centre midway between the tangent columns/rows; R the mean of the half
+        width and half height of the tangent box (pixel edges, so a disc whose
+        columns span i..j has radius (j - i + 1) / 2).
+
+    Raises
+    ------
+    UsageError
+        If the region touches the image border (the circle is not inside the
+        frame, so its tangents are not visible) or nothing is found.
+    """
+    g = to_grey(image)
+    m = fisheye_mask(g, rel)
+    cols = np.flatnonzero(m.any(axis=0))
+    rows = np.flatnonzero(m.any(axis=1))
+    h, w = m.shape
+    i, j, t, b = cols[0], cols[-1], rows[0], rows[-1]
+    if i == 0 or t == 0 or j == w - 1 or b == h - 1:
+        raise UsageError("no image circle: the fisheye region touches the frame, its tangents are not visible")
+    cx, cy = 0.5 * (i + j), 0.5 * (t + b)
+    R = 0.25 * ((j - i + 1) + (b - t + 1))
+    return float(cx), float(cy), float(R)
+
+
+# -- (b) robust sub-pixel fit ------------------------------------------------------------------
+
+def rim_points(grey: np.ndarray, sigma=1.0, min_grad=None):
+    """Sub-pixel edge points with their unit gradient (pointing to brighter).
+
+    Edge points are the non-maximum-suppressed gradient-magnitude pixels above
+    ``min_grad`` (default: a fraction of the strongest edges), refined by a
+    parabola through the magnitude along the quantised gradient direction.
+
+    Returns
+    -------
+    pts : (N, 2) float64, normals : (N, 2) float64, mag : (N,) float64
+    """
+    g = cv2.GaussianBlur(grey, (0, 0), sigma) if sigma > 0 else grey
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    mag = np.hypot(gx, gy)
+    if min_grad is None:
+        min_grad = 0.25 * float(np.percentile(mag, 99.5))
+    h, w = mag.shape
+    ang = np.arctan2(gy, gx)
+    # quantised step along the gradient
+    sx = np.rint(np.cos(ang)).astype(np.int32)
+    sy = np.rint(np.sin(ang)).astype(np.int32)
+    yy, xx = np.mgrid[0:h, 0:w]
+    inner = (xx > 0) & (yy > 0) & (xx < w - 1) & (yy < h - 1) & (mag > min_grad)
+    y0, x0 = yy[inner], xx[inner]
+    dx, dy = sx[inner], sy[inner]
+    m0 = mag[y0, x0]
+    mp = mag[y0 + dy, x0 + dx]
+    mn = mag[y0 - dy, x0 - dx]
+    keep = (m0 >= mp) & (m0 > mn)
+    y0, x0, dx, dy, m0, mp, mn = (a[keep] for a in (y0, x0, dx, dy, m0, mp, mn))
+    den = mp - 2 * m0 + mn
+    off = np.where(den < 0, 0.5 * (mn - mp) / np.where(den < 0, den, -1), 0.0)
+    off = np.clip(off, -0.5, 0.5)
+    step = np.hypot(dx, dy).astype(np.float64)
+    gxs, gys = gx[y0, x0].astype(np.float64), gy[y0, x0].astype(np.float64)
+    nrm = np.hypot(gxs, gys)
+    nx, ny = gxs / nrm, gys / nrm
+    # the parabola's offset is along the quantised step; project it on the true normal
+    along = off * step
+    ux, uy = dx / step, dy / step
+    px = x0 + along * ux
+    py = y0 + along * uy
+    # move the point along the normal only (keep it on the gradient line through the pixel)
+    proj = (px - x0) * nx + (py - y0) * ny
+    px, py = x0 + proj * nx, y0 + proj * ny
+    return np.stack([px, py], 1), np.stack([nx, ny], 1), m0.astype(np.float64)
+
+
+def _circle_from_normals(p1, n1, p2, n2):
+    """Centre where the two normal lines meet (least squares), radius = mean distance."""
+    # p1 + s n1 = p2 + t n2
+    A = np.stack([n1, -n2], axis=-1)  # (..., 2, 2)
+    det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+    rhs = p2 - p1
+    s = (rhs[..., 0] * A[..., 1, 1] - rhs[..., 1] * A[..., 0, 1]) / np.where(np.abs(det) > 1e-9, det, np.nan)
+    c = p1 + s[..., None] * n1
+    r = 0.5 * (np.linalg.norm(p1 - c, axis=-1) + np.linalg.norm(p2 - c, axis=-1))
+    return c, r, s
+
+
+def _inliers(pts, nrm, c, r, tol, cos_tol):
+    d = pts - c
+    dist = np.linalg.norm(d, axis=1)
+    radial = -(d / np.maximum(dist, 1e-9)[:, None])     # unit vector towards the centre
+    align = np.sum(radial * nrm, axis=1)
+    return (np.abs(dist - r) < tol) & (align > cos_tol)
+
+
+def _scores(pts, nrm, cs, rs, tol, cos_tol, chunk=128):
+    """Aligned-inlier count of each candidate circle (vectorised in chunks of candidates)."""
+    out = np.empty(len(cs), int)
+    for a in range(0, len(cs), chunk):
+        c, r = cs[a:a + chunk], rs[a:a + chunk]
+        dx = pts[None, :, 0] - c[:, None, 0]
+        dy = pts[None, :, 1] - c[:, None, 1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        align = -(dx * nrm[None, :, 0] + dy * nrm[None, :, 1]) / np.maximum(dist, 1e-9)
+        out[a:a + chunk] = np.count_nonzero((np.abs(dist - r[:, None]) < tol) & (align > cos_tol), axis=1)
+    return out
+
+
+def _outside_dark(grey, c, r, dark_level, gap=3.0):
+    """Fraction of the in-frame ring just outside the circle that is dark, and the ring's size."""
+    h, w = grey.shape
+    ang = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    out = []
+    for dr in (gap, 2 * gap):
+        x = c[0] + (r + dr) * np.cos(ang)
+        y = c[1] + (r + dr) * np.sin(ang)
+        ok = (x >= 0) & (y >= 0) & (x <= w - 1) & (y <= h - 1)
+        v = grey[np.rint(y[ok]).astype(int), np.rint(x[ok]).astype(int)]
+        out.append(v)
+    v = np.concatenate(out)
+    if v.size == 0:
+        return 1.0, 0.0
+    return float(np.mean(v <= dark_level)), v.size / (2 * 720)
+
+
+def circle_robust(image, seed=0, *, iters=2000, tol=1.0, return_ellipse=False, min_radius_frac=0.25,
+                  sigmas=(1.0, 3.0)):
+    """Sub-pixel image circle from rim edge points, by RANSAC and geometric refinement.
+
+    Parameters
+    ----------
+    image : array
+        Grey or colour fisheye image.
+    seed : int
+        Seed of the RANSAC sampling.
+    iters : int
+        Number of two-point hypotheses.
+    tol : float
+        Inlier distance to the circle (px).
+    return_ellipse : bool
+        Also return ``cv2.fitEllipse`` of the inliers ((cx, cy), (2a, 2b), angle).
+    min_radius_frac : float
+        Smallest accepted radius as a fraction of min(w, h).
+    sigmas : sequence of float
+        Smoothing scales tried in turn (px): a sharp rendered rim is found at
+        the first; the soft, vignetted rim of a real lens needs the larger.
+
+    Returns
+    -------
+    (cx, cy, R) or ((cx, cy, R), ellipse)
+
+    Raises
+    ------
+    UsageError
+        When no circle with a dark outside and enough rim support is found.
+    """
+    g = to_grey(image)
+    err = None
+    noise = noise_sigma(g)
+    # strict (the outside is the darkest level, within the noise: renders) and loose
+    # (vignetted, compressed real photographs) at each scale; the circle with most rim inliers wins
+    best = None
+    for sg, strict in [(sg, st) for sg in sigmas for st in (True, False)]:
+        try:
+            res = _circle_robust_at(g, seed, iters, tol * max(1.0, sg / 2), min_radius_frac, sg, strict, noise)
+        except UsageError as e:
+            err = e
+            continue
+        # rank: rim inliers, favouring circles whose outside is truly black (a bright arc
+        # in front of a dim wall passes the loose test but not this one)
+        score = res[2].sum() * (0.2 + res[5])
+        if best is None or score > best[0]:
+            best = (score, res)
+        if res[4] >= 0.7:       # most of the visible rim supports it: no need to look further
+            break
+    if best is None:
+        raise err
+    cc, rr, inl, pts, _, _ = best[1]
+    out = (float(cc[0]), float(cc[1]), float(rr))
+    if return_ellipse:
+        return out, cv2.fitEllipse(pts[inl].astype(np.float32))
+    return out
+
+
+def noise_sigma(g):
+    """Robust noise level: MAD of horizontal pixel differences / sqrt 2 (0 for a clean render)."""
+    d = np.diff(g, axis=1).ravel()
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2))
+
+
+def _circle_robust_at(g, seed, iters, tol, min_radius_frac, sigma, strict=False, noise=0.0):
+    """One scale of :func:`circle_robust`: returns (centre, radius, inlier mask, points).
+
+    ``strict``: the outside of the circle is the image's darkest level within
+    3 noise sigmas (a render, a clean sensor); otherwise within
+    ``max(0.06, 10 %)`` of the range (a real photograph's vignetted rim).
+    """
+    h, w = g.shape
+    gb = cv2.GaussianBlur(g, (0, 0), sigma)
+    p1, p90 = np.percentile(gb, [1, 90])
+    nb = noise * 0.28 / sigma        # noise left after the blur (1 / (2 sqrt(pi) sigma))
+    strict_level = float(p1 + max(3.0 * nb, 0.004))
+    if strict:
+        dark_level = strict_level
+    else:
+        dark_level = float(p1 + max(0.06, 0.1 * (p90 - p1)))
+    pts, nrm, mag = rim_points(gb, sigma=0, min_grad=1e-6)
+    if strict:
+        gx = cv2.Sobel(gb, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+        gy = cv2.Sobel(gb, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+        min_grad = max(5e-4, 4.0 * float(np.median(np.hypot(gx, gy)[::2, ::2])))
+    else:
+        min_grad = 0.02 / sigma
+    sel = mag > min_grad
+    pts, nrm, mag = pts[sel], nrm[sel], mag[sel]
+    if len(pts) < 20:
+        raise UsageError("no image circle: too few edge points")
+    g = gb
+    rng = np.random.default_rng(seed)
+    rmin, rmax = min_radius_frac * min(w, h), 1.5 * math.hypot(w, h) / 2
+    gap = 3.0 * sigma
+    # rim candidates: the side the gradient points away from is dark (outside the disc)
+    # and the other side is not
+    q = np.rint(pts - gap * nrm).astype(int)
+    qi = np.rint(pts + gap * nrm).astype(int)
+    inside = ((q[:, 0] >= 0) & (q[:, 1] >= 0) & (q[:, 0] < w) & (q[:, 1] < h)
+              & (qi[:, 0] >= 0) & (qi[:, 1] >= 0) & (qi[:, 0] < w) & (qi[:, 1] < h))
+    dark_side = np.zeros(len(pts), bool)
+    dark_side[inside] = ((g[q[inside, 1], q[inside, 0]] <= dark_level)
+                         & (g[qi[inside, 1], qi[inside, 0]] > dark_level))
+    pts, nrm, mag = pts[dark_side], nrm[dark_side], mag[dark_side]
+    if len(pts) < 20:
+        raise UsageError("no image circle: too few edges with a dark outer side")
+    # hypotheses from pairs of points with their normals
+    i = rng.integers(0, len(pts), iters)
+    j = rng.integers(0, len(pts), iters)
+    c, r, s = _circle_from_normals(pts[i], nrm[i], pts[j], nrm[j])
+    d_ij = np.linalg.norm(pts[i] - pts[j], axis=1)
+    r_i = np.linalg.norm(pts[i] - c, axis=1)
+    r_j = np.linalg.norm(pts[j] - c, axis=1)
+    ok = (np.isfinite(r) & (s > 0) & (r > rmin) & (r < rmax) & (np.abs(r_i - r_j) < 2 * tol)
+          & (d_ij > 0.2 * rmin))
+    cand = np.flatnonzero(ok)
+    if cand.size == 0:
+        raise UsageError("no image circle: no rim-like edges found")
+    # score: aligned inliers (chunked to bound memory)
+    scores = _scores(pts, nrm, c[cand], r[cand], tol, 0.95)
+    best = None
+    for k in cand[np.argsort(-scores)][:8]:
+        cc, rr = c[k], r[k]
+        inl = _inliers(pts, nrm, cc, rr, 2 * tol, 0.9)
+        if inl.sum() < 20:
+            continue
+        cc, rr = _kasa(pts[inl])
+        inl = _inliers(pts, nrm, cc, rr, tol, 0.9)
+        if inl.sum() < 20:
+            continue
+        cc, rr = _kasa(pts[inl])
+        frac_dark, frac_in = _outside_dark(g, cc, rr, dark_level, gap)
+        inner_dark, _ = _outside_dark(g, cc, rr, dark_level, -gap)
+        if 1.0 - inner_dark < 0.3:      # the inside of the rim must be mostly brighter
+            continue
+        # rim support: inliers per px of the circumference that lies inside the frame
+        support = inl.sum() / (2 * np.pi * rr * max(frac_in, 1e-3))
+        if frac_in < 0.2 or frac_dark < 0.8:
+            continue
+        if support < 0.15:
+            continue
+        if best is None or inl.sum() > best[2].sum():
+            best = (cc, rr, inl, support)
+    if best is None:
+        raise UsageError("no image circle found (no edge circle with a dark outside)")
+    cc, rr, inl, support = best
+    cc, rr = _refine(pts[inl], cc, rr)
+    inl = _inliers(pts, nrm, cc, rr, tol, 0.9)
+    cc, rr = _refine(pts[inl], cc, rr)
+    # how black the outside is: 1 when the ring outside is at the image's darkest level
+    black, _ = _outside_dark(g, cc, rr, strict_level, gap)
+    return cc, rr, inl, pts, support, black
+
+
+def _kasa(p):
+    """Algebraic (Kasa) circle fit: centre and radius."""
+    A = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
+    b = p[:, 0] ** 2 + p[:, 1] ** 2
+    sol = np.linalg.lstsq(A, b, rcond=None)[0]
+    c = 0.5 * sol[:2]
+    return c, float(np.sqrt(max(sol[2] + c @ c, 0.0)))
+
+
+def _refine(p, c, r):
+    """Geometric least-squares circle (Huber loss) from start (c, r)."""
+    def res(x):
+        return np.hypot(p[:, 0] - x[0], p[:, 1] - x[1]) - x[2]
+    sol = least_squares(res, [c[0], c[1], r], loss="huber", f_scale=0.5, method="trf")
+    return sol.x[:2], float(sol.x[2])
