@@ -20,10 +20,11 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 run: setup
-	$(VPY) -m harness run --suite default --out $(OUT)
+	$(VPY) -m harness run --suite default --out $(OUT) --jobs 2
 
 test: setup
 	$(VPY) -m pytest -q
+	$(VPY) -m harness check --suite ci --jobs 2 --no-progress
 
 test-slow: setup
 	$(VPY) -m pytest -q -m slow

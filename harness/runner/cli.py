@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import time
 
@@ -147,6 +148,14 @@ def cmd_check(args):
     if not args.update_baseline and not os.path.isfile(baseline_path):
         raise UsageError(f"no baseline at {baseline_path}; create one with --update-baseline")
     out = args.out or os.path.join("out", f"check-{os.path.basename(args.suite).removesuffix('.toml')}")
+    # the gate measures the code as it is now: a fresh store and task caches every time;
+    # only renders (keyed by everything that determines the image) are reused
+    _prepare_out(out)
+    for name in os.listdir(out):
+        p = os.path.join(out, name)
+        if name != "render-cache":
+            shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
+    os.environ.setdefault("HARNESS_RENDER_CACHE", os.path.join(out, "render-cache"))
     suite, out, recs, counts, wall = _run_suite(args.suite, out, args.jobs, progress=not args.no_progress)
     if args.update_baseline:
         failed = [r for r in recs if r["status"] == "failed"]

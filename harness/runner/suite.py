@@ -32,6 +32,8 @@ A suite has up to three sections, each a cartesian product::
     methods = ["nearest", "bilinear"]
     frames = 4                     # camera-motion frames for flicker (0: none)
 
+A section may be repeated as an array of tables (``[[calibration]]``) and
+may override ``size``, ``spp``, ``seed`` and ``fov`` for its own tasks.
 Built-in suites live in ``harness/suites/NAME.toml``; any other value is a
 path.  Every name is checked against its registry before anything runs.
 """
@@ -90,11 +92,29 @@ def load_suite(name_or_path: str) -> dict:
         if k not in RENDER_KEYS:
             raise UsageError(f"{path}: [render] unknown key {k!r}; valid: {', '.join(RENDER_KEYS)}")
     for sec, keys in SECTION_KEYS.items():
-        for k in data.get(sec, {}):
-            if k not in keys:
-                raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: {', '.join(sorted(keys))}")
+        for part in sections(data, sec):
+            for k in part:
+                if k not in keys and k not in RENDER_KEYS:
+                    raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: "
+                                     f"{', '.join(sorted(keys | set(RENDER_KEYS)))}")
     validate(data, path)
     return data
+
+
+def sections(data: dict, sec: str) -> list[dict]:
+    """A section as a list: ``[sec]`` gives one table, ``[[sec]]`` several."""
+    v = data.get(sec)
+    if v is None:
+        return []
+    return [v] if isinstance(v, dict) else list(v)
+
+
+def render_of(data: dict, part: dict) -> dict:
+    """The render settings of one section: the suite's [render], overridden by the section's keys."""
+    r = dict(data.get("render", {}))
+    r.update({k: v for k, v in part.items() if k in RENDER_KEYS})
+    return {"size": r.get("size", 256), "spp": r.get("spp", 16), "seed": r.get("seed", 0),
+            "fov": float(r.get("fov", 185.0))}
 
 
 def _as_list(v):
@@ -109,55 +129,57 @@ def _check_names(path, sec, key, values, valid):
 
 def validate(data: dict, path: str = "suite"):
     """Check names against the registries and values against their ranges."""
-    from .. import lens as _lens
+    reg = registries()
+    _check_render(path, "render", render_of(data, {}))
+    for sec in SECTION_KEYS:
+        for s in sections(data, sec):
+            _validate_section(path, sec, s, render_of(data, s), reg)
 
-    r = data["render"]
-    size = r.get("size", 256)
-    spp = r.get("spp", 16)
-    fov = r.get("fov", 185.0)
+
+def _check_render(path, sec, r):
+    size, spp, fov = r["size"], r["spp"], r["fov"]
     if not isinstance(size, int) or size < 16:
-        raise UsageError(f"{path}: [render] size must be an integer >= 16, got {size!r}")
+        raise UsageError(f"{path}: [{sec}] size must be an integer >= 16, got {size!r}")
     if not isinstance(spp, int) or spp < 1 or spp & (spp - 1) or math.isqrt(spp) ** 2 != spp:
-        raise UsageError(f"{path}: [render] spp must be a power of four (4, 16, 64, 256: a square for the "
+        raise UsageError(f"{path}: [{sec}] spp must be a power of four (4, 16, 64, 256: a square for the "
                          f"stratified sampler, a power of two for determinism), got {spp!r}")
     if not isinstance(fov, (int, float)) or not (10.0 <= fov <= 360.0):
-        raise UsageError(f"{path}: [render] fov must be in [10, 360] deg, got {fov!r}")
-    reg = registries()
-    for sec in SECTION_KEYS:
-        s = data.get(sec)
-        if not s:
-            continue
-        _check_names(path, sec, "scenes", _as_list(s.get("scenes", [])), reg["scenes"])
-        _check_names(path, sec, "lenses", _as_list(s.get("lenses", [])), list(_lens.MODELS))
-        for lname in _as_list(s.get("lenses", [])):
-            lim = _lens.MODELS[lname].max_fov_deg
-            if fov > lim:
-                raise UsageError(f"{path}: [{sec}] lens {lname} allows at most {lim:g} deg, render fov is {fov:g}")
-    c = data.get("calibration")
-    if c:
-        _check_names(path, "calibration", "solvers", _as_list(c.get("solvers", [])), reg["solvers"])
-        _check_names(path, "calibration", "lines", _as_list(c.get("lines", ["oracle"])), ["oracle", "auto"])
-        for n in _as_list(c.get("noise_px", [0.0])):
+        raise UsageError(f"{path}: [{sec}] fov must be in [10, 360] deg, got {fov!r}")
+
+
+def _validate_section(path, sec, s, render, reg):
+    from .. import lens as _lens
+
+    _check_render(path, sec, render)
+    fov = render["fov"]
+    _check_names(path, sec, "scenes", _as_list(s.get("scenes", [])), reg["scenes"])
+    _check_names(path, sec, "lenses", _as_list(s.get("lenses", [])), list(_lens.MODELS))
+    for lname in _as_list(s.get("lenses", [])):
+        lim = _lens.MODELS[lname].max_fov_deg
+        if fov > lim:
+            raise UsageError(f"{path}: [{sec}] lens {lname} allows at most {lim:g} deg, render fov is {fov:g}")
+    if sec == "calibration":
+        _check_names(path, sec, "solvers", _as_list(s.get("solvers", [])), reg["solvers"])
+        _check_names(path, sec, "lines", _as_list(s.get("lines", ["oracle"])), ["oracle", "auto"])
+        for n in _as_list(s.get("noise_px", [0.0])):
             if not isinstance(n, (int, float)) or n < 0 or not math.isfinite(n):
-                raise UsageError(f"{path}: [calibration] noise_px must be >= 0, got {n!r}")
-        o = c.get("outliers", 0.0)
+                raise UsageError(f"{path}: [{sec}] noise_px must be >= 0, got {n!r}")
+        o = s.get("outliers", 0.0)
         if not isinstance(o, (int, float)) or not (0.0 <= o < 1.0):
-            raise UsageError(f"{path}: [calibration] outliers must be a fraction in [0, 1), got {o!r}")
-    ci = data.get("circle")
-    if ci:
-        _check_names(path, "circle", "methods", _as_list(ci.get("methods", [])), reg["circle_methods"])
-    co = data.get("correction")
-    if co:
-        _check_names(path, "correction", "methods", _as_list(co.get("methods", [])), reg["methods"])
-        _check_names(path, "correction", "views", _as_list(co.get("views", ["perspective"])), reg["views"])
-        _check_names(path, "correction", "lens_sources", _as_list(co.get("lens_sources", ["true"])),
+            raise UsageError(f"{path}: [{sec}] outliers must be a fraction in [0, 1), got {o!r}")
+    elif sec == "circle":
+        _check_names(path, sec, "methods", _as_list(s.get("methods", [])), reg["circle_methods"])
+    elif sec == "correction":
+        _check_names(path, sec, "methods", _as_list(s.get("methods", [])), reg["methods"])
+        _check_names(path, sec, "views", _as_list(s.get("views", ["perspective"])), reg["views"])
+        _check_names(path, sec, "lens_sources", _as_list(s.get("lens_sources", ["true"])),
                      ["true"] + reg["solvers"])
-        for sc in _as_list(co.get("scales", [1.0])):
+        for sc in _as_list(s.get("scales", [1.0])):
             if not isinstance(sc, (int, float)) or not (0.0 < sc <= 64.0):
-                raise UsageError(f"{path}: [correction] scales must be in (0, 64], got {sc!r}")
-        fr = co.get("frames", 0)
+                raise UsageError(f"{path}: [{sec}] scales must be in (0, 64], got {sc!r}")
+        fr = s.get("frames", 0)
         if not isinstance(fr, int) or fr < 0 or fr == 1:
-            raise UsageError(f"{path}: [correction] frames must be 0 or >= 2, got {fr!r}")
+            raise UsageError(f"{path}: [{sec}] frames must be 0 or >= 2, got {fr!r}")
 
 
 def registries() -> dict:
@@ -174,13 +196,10 @@ def registries() -> dict:
 
 
 def expand(data: dict) -> list[dict]:
-    """All task configurations of a suite (plain JSON-able dicts)."""
-    r = data["render"]
-    render = {"size": r.get("size", 256), "spp": r.get("spp", 16), "seed": r.get("seed", 0),
-              "fov": float(r.get("fov", 185.0))}
+    """All task configurations of a suite (plain JSON-able dicts), in suite order."""
     tasks: list[dict] = []
-    c = data.get("calibration")
-    if c:
+    for c in sections(data, "calibration"):
+        render = render_of(data, c)
         for scene, lname, noise, lines, solver in itertools.product(
                 _as_list(c.get("scenes", ["room"])), _as_list(c.get("lenses", ["equidistant"])),
                 _as_list(c.get("noise_px", [0.0])), _as_list(c.get("lines", ["oracle"])),
@@ -191,14 +210,14 @@ def expand(data: dict) -> list[dict]:
                           "noise_px": float(noise), "lines": lines, "outliers": float(c.get("outliers", 0.0)),
                           "solver": solver, "curve_seed": int(c.get("seed", 0)),
                           "holdout": float(c.get("holdout", 0.2))})
-    ci = data.get("circle")
-    if ci:
+    for ci in sections(data, "circle"):
+        render = render_of(data, ci)
         for scene, lname, method in itertools.product(
                 _as_list(ci.get("scenes", ["room"])), _as_list(ci.get("lenses", ["equidistant"])),
                 _as_list(ci.get("methods", ["tangent", "robust"]))):
             tasks.append({"kind": "circle", "scene": scene, "lens": lname, **render, "method": method})
-    co = data.get("correction")
-    if co:
+    for co in sections(data, "correction"):
+        render = render_of(data, co)
         for scene, lname, source, view, scale, method in itertools.product(
                 _as_list(co.get("scenes", ["room"])), _as_list(co.get("lenses", ["equidistant"])),
                 _as_list(co.get("lens_sources", ["true"])), _as_list(co.get("views", ["perspective"])),
@@ -208,4 +227,10 @@ def expand(data: dict) -> list[dict]:
                           "method": method, "frames": int(co.get("frames", 0)),
                           "motion_px": float(co.get("motion_px", 0.1)),
                           "calib_noise_px": float(co.get("calib_noise_px", 0.1))})
-    return tasks
+    seen, out = set(), []
+    for t in tasks:  # the same task listed by two sections runs once
+        k = repr(sorted(t.items()))
+        if k not in seen:
+            seen.add(k)
+            out.append(t)
+    return out

@@ -42,7 +42,9 @@ def _setup():
         from scenes import plugin
         plugin.register()
         import drjit as dr
-        dr.set_thread_count(int(threads))
+        # never 1: with a single Dr.Jit thread Mitsuba's EXR writer
+        # (Bitmap.write, OpenEXR's thread pool) deadlocks (mitsuba 3.9.1, drjit 1.5.0)
+        dr.set_thread_count(max(2, int(threads)))
 
 
 def run_task(config: dict):
@@ -66,6 +68,9 @@ def true_lens(cfg):
 
 
 def _render_dirs():
+    """Render cache: ``$HARNESS_RENDER_CACHE``, else ``<cache dir>/render``, else the renderer's default."""
+    if os.environ.get("HARNESS_RENDER_CACHE"):
+        return os.environ["HARNESS_RENDER_CACHE"]
     c = cache_dir()
     return os.path.join(c, "render") if c else None
 
@@ -192,17 +197,7 @@ def task_circle(cfg):
     elif m == "robust":
         ecx, ecy, eR = circle.circle_robust(img)[:3]
     elif m == "rac":
-        from solvers.rac import rac_centre
-        with open(r["truth.json"]) as fh:
-            tj = json.load(fh)
-        boards = tj.get("boards")
-        if not boards:
-            raise RuntimeError(f"rac needs a checkerboard scene (truth has no boards); scene is {cfg['scene']}")
-        b = boards[0]
-        img_pts = np.asarray(b["corners_px"], float)
-        obj = np.asarray(b.get("corners_board", b.get("corners_world")), float)
-        ok = np.all(np.isfinite(img_pts), 1)
-        ecx, ecy = rac_centre(img_pts[ok], obj[ok], init=(img.shape[1] / 2, img.shape[0] / 2))
+        ecx, ecy = _rac_from_render(r, img, cfg)
         eR = float("nan")
     else:
         raise ValueError(f"unknown circle method {m!r}; valid: {', '.join(CIRCLE_METHODS)}")
@@ -211,6 +206,36 @@ def task_circle(cfg):
             "radius_err_px": float(abs(eR - R)) if math.isfinite(eR) else None,
             "est_cx": float(ecx), "est_cy": float(ecy), "est_r": float(eR) if math.isfinite(eR) else None,
             "true_cx": cx, "true_cy": cy, "true_r": R, "method_time_s": secs}
+
+
+def _rac_from_render(r, img, cfg):
+    """RAC centre from every board of a checker render, with *measured* corners:
+    ``cv2.cornerSubPix`` started 1.5 px (uniform, seeded) off each true corner."""
+    import cv2
+
+    from solvers.circle import to_grey
+    from solvers.rac import rac_centre
+
+    with open(r["truth.json"]) as fh:
+        tj = json.load(fh)
+    if not tj.get("boards"):
+        raise RuntimeError(f"rac needs a checkerboard scene (truth has no boards); scene is {cfg['scene']}")
+    g = to_grey(img)
+    rng = np.random.default_rng(cfg.get("seed", 0))
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
+    meas, bds = [], []
+    for b in tj["boards"]:
+        P = np.asarray(b["corners_world"], float)
+        px = np.array([[np.nan if v is None else v for v in p] for p in b["corners_px"]], float)
+        ok = np.all(np.isfinite(px), axis=1)
+        if ok.sum() < 6:
+            continue
+        start = (px[ok] + rng.uniform(-1.5, 1.5, (ok.sum(), 2))).astype(np.float32).reshape(-1, 1, 2)
+        meas.append(cv2.cornerSubPix(g, start, (3, 3), (-1, -1), crit).reshape(-1, 2).astype(float))
+        bds.append(P[ok])
+    if not meas:
+        raise RuntimeError("no board has 6 visible corners")
+    return rac_centre(meas, bds, init=(img.shape[1] / 2.0, img.shape[0] / 2.0))
 
 
 # -- correction ----------------------------------------------------------------
