@@ -26,11 +26,39 @@ def make_all(records, fig_dir) -> list[dict]:
     if cor:
         out += scale_figures(cor, fig_dir)
     seen = set()
+    crops = defaultdict(dict)
     for r in ok:
         for a in r.get("artifacts") or []:
-            if a.get("path") and os.path.isfile(a["path"]) and a["path"] not in seen:
-                seen.add(a["path"])
+            if not a.get("path") or not os.path.isfile(a["path"]) or a["path"] in seen:
+                continue
+            seen.add(a["path"])
+            if a.get("section") == "crops":
+                crops[a["group"]][a["label"]] = a["path"]
+            else:
                 out.append({"section": a.get("section", "images"), "path": a["path"], "title": a.get("title", "")})
+    out += crop_figures(crops, fig_dir)
+    return out
+
+
+def crop_figures(groups, fig_dir):
+    """Side-by-side centre crops (ground truth first) of each (scene, lens, view, scale) group."""
+    import cv2
+
+    from harness.metrics.figures import crops_figure
+
+    out = []
+    order = ["ground truth", "nearest", "bilinear", "mipmap", "aniso", "supersample"]
+    for i, (group, labels) in enumerate(sorted(groups.items())):
+        if len(labels) < 2:
+            continue
+        imgs = {}
+        for lab in sorted(labels, key=lambda x: order.index(x) if x in order else 99):
+            im = cv2.imread(labels[lab], cv2.IMREAD_UNCHANGED)
+            if im is not None:
+                imgs[lab] = im.astype(np.float32) / 255.0
+        p = os.path.join(fig_dir, f"crops_{i:02d}.png")
+        crops_figure(imgs, p, title=group)
+        out.append({"section": "correction", "path": p, "title": f"Centre crops: {group}"})
     return out
 
 

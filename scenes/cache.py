@@ -53,10 +53,35 @@ def lookup(key, required, cache_dir=None):
 
 
 def store(key, produce, cache_dir=None) -> str:
-    """Run ``produce(tmp_folder)`` and move the folder into the cache atomically."""
+    """Run ``produce(tmp_folder)`` and move the folder into the cache atomically.
+
+    An advisory lock per key (``fcntl.flock`` on ``.KEY.lock``) makes a second
+    process that wants the same entry wait for the first instead of rendering
+    it again; it then finds the finished entry.
+    """
+    import fcntl
+
     root = cache_root(cache_dir)
     os.makedirs(root, exist_ok=True)
     final = os.path.join(root, key)
+    lock_path = os.path.join(root, f".{key}.lock")
+    with open(lock_path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if os.path.isdir(final):
+                return final
+            return _store_locked(key, produce, root, final)
+        finally:
+            # a waiter holding the old file finds the entry; at worst a late
+            # process renders once more, and the rename keeps the entry whole
+            try:
+                os.unlink(lock_path)
+            except OSError:
+                pass
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _store_locked(key, produce, root, final):
     tmp = tempfile.mkdtemp(prefix=f".{key}.", dir=root)
     try:
         produce(tmp)

@@ -178,3 +178,16 @@ def test_check_gate_passes_then_fails_on_a_worsened_metric(tmp_path, cache):
     assert "regressed" in r.stdout and "REGRESSION" in r.stderr
     r = harness(["check", "--suite", str(suite), "--baseline", str(tmp_path / "none.json"), "--out", out], cache)
     assert r.returncode == 2 and "--update-baseline" in r.stderr
+
+
+def test_a_correction_sections_fov_is_the_views_not_the_lenses(tmp_path):
+    from harness.runner.suite import expand, load_suite
+
+    p = tmp_path / "s.toml"
+    p.write_text('name = "s"\n[render]\nsize = 64\nfov = 185.0\n[correction]\nfov = 60.0\nscales = [1]\n'
+                 '[[calibration]]\nlens_fov = 170.0\nsolvers = ["paper"]\n')
+    tasks = expand(load_suite(str(p)))
+    cor = [t for t in tasks if t["kind"] == "correction"]
+    cal = [t for t in tasks if t["kind"] == "calibration"]
+    assert cor and all(t["fov"] == 185.0 and t["view_fov"] == 60.0 for t in cor)
+    assert cal and all(t["fov"] == 170.0 for t in cal)

@@ -80,6 +80,7 @@ def _run_suite(suite_arg, out, jobs, executor="local", scheduler=None, progress=
     suite = load_suite(suite_arg)
     out = out or os.path.join("out", suite["name"])
     _prepare_out(out)
+    os.environ["HARNESS_OUT_DIR"] = os.path.abspath(out)   # where tasks keep images for the report
     cfgs = expand(suite)
     if not cfgs:
         raise UsageError(f"suite {suite['name']} has no tasks")
@@ -157,6 +158,8 @@ def cmd_check(args):
             shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
     os.environ.setdefault("HARNESS_RENDER_CACHE", os.path.join(out, "render-cache"))
     suite, out, recs, counts, wall = _run_suite(args.suite, out, args.jobs, progress=not args.no_progress)
+    from reports.report import write_results
+    write_results(recs, out)
     if args.update_baseline:
         failed = [r for r in recs if r["status"] == "failed"]
         if failed:

@@ -29,8 +29,9 @@ def _call(config):
 
 def _progress(total, desc, enabled):
     from tqdm import tqdm
+    tty = sys.stderr.isatty()
     return tqdm(total=total, desc=desc, unit="task", file=sys.stderr, disable=not enabled,
-                dynamic_ncols=True, leave=True)
+                dynamic_ncols=True, leave=True, mininterval=0.2 if tty else 10.0)
 
 
 def run(store, configs: dict, *, jobs: int = 1, executor: str = "local", scheduler: str | None = None,

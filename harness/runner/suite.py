@@ -33,7 +33,8 @@ A suite has up to three sections, each a cartesian product::
     frames = 4                     # camera-motion frames for flicker (0: none)
 
 A section may be repeated as an array of tables (``[[calibration]]``) and
-may override ``size``, ``spp``, ``seed`` and ``fov`` for its own tasks.
+may override ``size``, ``spp``, ``seed`` and ``lens_fov`` (the ground-truth
+lens's FOV) for its own tasks; in ``[correction]``, ``fov`` is the view's.
 Built-in suites live in ``harness/suites/NAME.toml``; any other value is a
 path.  Every name is checked against its registry before anything runs.
 """
@@ -48,7 +49,10 @@ from ..errors import UsageError
 
 SUITES_DIR = os.path.join(os.path.dirname(os.path.dirname(__file__)), "suites")
 
-RENDER_KEYS = {"size": int, "spp": int, "seed": int, "fov": float, "cache_dir": str}
+RENDER_KEYS = {"size": int, "spp": int, "seed": int, "fov": float}
+#: render settings a section may override for its own tasks (``lens_fov`` is the
+#: ground-truth lens's FOV; a ``[correction]`` section's ``fov`` is its view's)
+SECTION_RENDER_KEYS = {"size": "size", "spp": "spp", "seed": "seed", "lens_fov": "fov"}
 SECTION_KEYS = {
     "calibration": {"scenes", "lenses", "noise_px", "lines", "outliers", "solvers", "seed", "holdout"},
     "circle": {"scenes", "lenses", "methods"},
@@ -94,9 +98,9 @@ def load_suite(name_or_path: str) -> dict:
     for sec, keys in SECTION_KEYS.items():
         for part in sections(data, sec):
             for k in part:
-                if k not in keys and k not in RENDER_KEYS:
+                if k not in keys and k not in SECTION_RENDER_KEYS:
                     raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: "
-                                     f"{', '.join(sorted(keys | set(RENDER_KEYS)))}")
+                                     f"{', '.join(sorted(keys | set(SECTION_RENDER_KEYS)))}")
     validate(data, path)
     return data
 
@@ -112,7 +116,7 @@ def sections(data: dict, sec: str) -> list[dict]:
 def render_of(data: dict, part: dict) -> dict:
     """The render settings of one section: the suite's [render], overridden by the section's keys."""
     r = dict(data.get("render", {}))
-    r.update({k: v for k, v in part.items() if k in RENDER_KEYS})
+    r.update({SECTION_RENDER_KEYS[k]: v for k, v in part.items() if k in SECTION_RENDER_KEYS})
     return {"size": r.get("size", 256), "spp": r.get("spp", 16), "seed": r.get("seed", 0),
             "fov": float(r.get("fov", 185.0))}
 

@@ -28,8 +28,34 @@ import numpy as np
 CIRCLE_METHODS = ("tangent", "robust", "rac")
 
 
+#: corrected images kept for the report's crops: (scales, methods), true lens only
+CROP_SCALES = (0.25, 4.0)
+CROP_METHODS = ("nearest", "bilinear", "mipmap", "aniso", "supersample")
+
+
 def cache_dir() -> str | None:
     return os.environ.get("HARNESS_CACHE_DIR") or None
+
+
+def artifact_path(*parts) -> str | None:
+    """A path under ``$HARNESS_OUT_DIR/artifacts`` (None when the run has no output dir)."""
+    out = os.environ.get("HARNESS_OUT_DIR")
+    if not out:
+        return None
+    p = os.path.join(out, "artifacts", *parts)
+    os.makedirs(os.path.dirname(p), exist_ok=True)
+    return p
+
+
+def save_png(path, img):
+    """Write a float RGB / grey image in [0, 1] as 8-bit PNG (atomically)."""
+    import cv2
+    a = np.clip(np.asarray(img, np.float32), 0, 1)
+    if a.ndim == 3:
+        a = a[..., ::-1]
+    tmp = f"{path}.{os.getpid()}.tmp.png"
+    cv2.imwrite(tmp, np.round(a * 255).astype(np.uint8))
+    os.replace(tmp, path)
 
 
 def _setup():
@@ -148,6 +174,8 @@ def recover(cfg, solver, noise_px, lines="oracle", seed=0):
         curves = extract_curves(load_image(r["image.png"]), seed=seed)
     fit, held = split_holdout(curves, cfg.get("holdout", 0.2), seed)
     res = solve(solver, curves=fit)
+    if res.lens is None:
+        raise RuntimeError(f"solver {solver} returned no lens: {res.diagnostics.get('reason') or 'no reason given'}")
     return res.lens, res.diagnostics, fit, held, curves
 
 
@@ -202,10 +230,33 @@ def task_circle(cfg):
     else:
         raise ValueError(f"unknown circle method {m!r}; valid: {', '.join(CIRCLE_METHODS)}")
     secs = time.perf_counter() - t0
-    return {"centre_err_px": float(math.hypot(ecx - cx, ecy - cy)),
+    artifacts = []
+    if m == "robust":
+        artifacts = _curves_artifact(cfg, img, (ecx, ecy, eR))
+    return {"artifacts": artifacts, "centre_err_px": float(math.hypot(ecx - cx, ecy - cy)),
             "radius_err_px": float(abs(eR - R)) if math.isfinite(eR) else None,
             "est_cx": float(ecx), "est_cy": float(ecy), "est_r": float(eR) if math.isfinite(eR) else None,
             "true_cx": cx, "true_cy": cy, "true_r": R, "method_time_s": secs}
+
+
+def _curves_artifact(cfg, img, circle_est):
+    """The scene with its automatically extracted curves drawn, one colour per family."""
+    import cv2
+
+    from solvers.extract import draw_curves, extract_curves
+
+    p = artifact_path("curves", f"{cfg['scene']}_{cfg['lens']}_{cfg['size']}.png")
+    if p is None:
+        return []
+    try:
+        curves = extract_curves(img, circle=tuple(circle_est))
+    except Exception as e:  # noqa: BLE001 - a picture is not worth failing the task
+        return [{"section": "scenes", "path": None, "title": f"{cfg['scene']}: extraction failed: {e}"}]
+    cv2.imwrite(p, draw_curves(img, curves))
+    fams = len(set(int(f) for f in curves.families if f >= 0))
+    return [{"section": "scenes", "path": p,
+             "title": f"{cfg['scene']} ({cfg['lens']}, {cfg['size']} px): {len(curves)} extracted curves, "
+                      f"{fams} families"}]
 
 
 def _rac_from_render(r, img, cfg):
@@ -270,13 +321,21 @@ def task_correction(cfg):
     if src != "true":
         key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}
         key.update(solver=src, noise=cfg["calib_noise_px"])
-        spec = _json_cache("recovered", key,
-                           lambda: recover(cfg, src, cfg["calib_noise_px"])[0].to_dict())
+        def produce():
+            try:
+                return recover(cfg, src, cfg["calib_noise_px"])[0].to_dict()
+            except RuntimeError as e:  # cached too: every task of this source fails fast with the same reason
+                return {"error": str(e)}
+        spec = _json_cache("recovered", key, produce)
+        if "error" in spec:
+            raise RuntimeError(spec["error"])
         recovered[src] = _lens.from_dict(spec)
     case = SweepCase(name=f"{cfg['scene']}/{cfg['lens']}", lens=truth, image=image, reference=reference,
                      sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
                      view_kwargs={"fov_deg": cfg["view_fov"]})
-    recs = run_scale_sweep([case], scales=[cfg["scale"]], methods=[cfg["method"]], progress=False)
+    keep = src == "true" and cfg["scale"] in CROP_SCALES and cfg["method"] in CROP_METHODS
+    recs = run_scale_sweep([case], scales=[cfg["scale"]], methods=[cfg["method"]], progress=False,
+                           keep_images=keep)
     mine = [x for x in recs if x.get("lens_source") == src and x.get("method") == cfg["method"]]
     if not mine:
         gt = [x for x in recs if x.get("error")]
@@ -284,10 +343,23 @@ def task_correction(cfg):
     rec = mine[0]
     if rec.get("error"):
         raise RuntimeError(rec["error"])
-    keep = ("width", "height", "psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
-            "flicker_gt_change", "flicker_ratio", "flicker_change", "flicker_change_ratio",
-            "pan_flicker_ratio", "magnification_median", "seconds")
-    return {k: _finite_or_none(rec.get(k)) for k in keep if k in rec}
+    artifacts = []
+    if keep:
+        group = f"{cfg['scene']}, {cfg['lens']}, {cfg['view']} {cfg['view_fov']:g} deg at {cfg['scale']:g}x"
+        tag = f"{cfg['scene']}_{cfg['lens']}_{cfg['view']}_{cfg['scale']:g}"
+        gt = [x for x in recs if x.get("method") == "ground_truth" and x.get("_image") is not None]
+        for label, im in ([("ground truth", gt[0]["_image"])] if gt else []) + [(cfg["method"], rec.get("_image"))]:
+            p = artifact_path("crops", f"{tag}_{label.replace(' ', '_')}.png")
+            if p is not None and im is not None:
+                save_png(p, im)
+                artifacts.append({"section": "crops", "group": group, "label": label, "path": p,
+                                  "title": f"{group}: {label}"})
+    fields = ("width", "height", "psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
+              "flicker_gt_change", "flicker_ratio", "flicker_change", "flicker_change_ratio",
+              "pan_flicker_ratio", "magnification_median", "seconds")
+    out = {k: _finite_or_none(rec.get(k)) for k in fields if k in rec}
+    out["artifacts"] = artifacts
+    return out
 
 
 def _frame_paths(seq, which):
