@@ -13,7 +13,6 @@ from __future__ import annotations
 import base64
 import csv
 import html
-import io
 import json
 import os
 
@@ -131,19 +130,13 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
                            tables.html_table(drows, keys + metrics, keys + [f"Δ {m}" for m in metrics])]
         for fig in figs:
             if fig["section"] == kind:
-                rel = os.path.relpath(fig["path"], out_dir)
-                md.append(f"![{fig['title']}]({rel})\n")
-                hparts.append(f"<figure><img alt='{html.escape(fig['title'])}' src='data:image/png;base64,"
-                              f"{_b64(fig['path'])}'/><figcaption>{html.escape(fig['title'])}</figcaption></figure>")
+                _add_figure(fig, out_dir, md, hparts)
     other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS}]
     if other:
         md.append("## Images\n")
         hparts.append("<h2>Images</h2>")
         for fig in other:
-            rel = os.path.relpath(fig["path"], out_dir)
-            md.append(f"![{fig['title']}]({rel})\n")
-            hparts.append(f"<figure><img alt='{html.escape(fig['title'])}' src='data:image/png;base64,"
-                          f"{_b64(fig['path'])}'/><figcaption>{html.escape(fig['title'])}</figcaption></figure>")
+            _add_figure(fig, out_dir, md, hparts)
     fails = _failures(records)
     if fails:
         md.append("## Failures\n")
@@ -170,6 +163,14 @@ def delta_rows(rows, other_rows, keys, metrics):
     return out
 
 
+def _add_figure(fig, out_dir, md, hparts):
+    """One figure: a relative link in report.md, the PNG inlined (base64) in index.html."""
+    rel = os.path.relpath(fig["path"], out_dir)
+    md.append(f"![{fig['title']}]({rel})\n")
+    hparts.append(f"<figure><img alt='{html.escape(fig['title'])}' src='data:image/png;base64,"
+                  f"{_b64(fig['path'])}'/><figcaption>{html.escape(fig['title'])}</figcaption></figure>")
+
+
 def _b64(path):
     with open(path, "rb") as fh:
         return base64.b64encode(fh.read()).decode()
@@ -189,4 +190,4 @@ th{{background:#eee}}td:first-child,th:first-child{{text-align:left}}figure{{mar
 figcaption{{font-size:13px;color:#555}}</style></head><body>
 """
 
-__all__ = ["write_report", "summary_text", "write_results", "SECTIONS", "io"]
+__all__ = ["write_report", "summary_text", "write_results", "SECTIONS"]

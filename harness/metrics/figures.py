@@ -101,6 +101,11 @@ def plot_metric_vs_scale(records, metric, path, case=None, lens_source="true", t
     ax.set_title(title or f"{label} vs scale ({lens_source} lens{'' if case is None else ', ' + case})", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``; return the path."""
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -137,12 +142,7 @@ def crops_figure(images: dict, path, title="", frac=0.25) -> Path:
     for ax, (lab, img) in zip(axes[0], images.items()):
         _show(ax, _crop(img, frac), lab)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def flicker_strip(sequences: dict, path, title="", n=4, gain=None) -> Path:
@@ -166,12 +166,7 @@ def flicker_strip(sequences: dict, path, title="", n=4, gain=None) -> Path:
             else:
                 ax.axis("off")
     fig.suptitle(title or f"|f_t - f_(t-1)|, colour scale 0..{gain:.3g}", fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _pick(methods, antialiased=("mipmap", "ewa", "area", "supersample")):

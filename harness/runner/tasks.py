@@ -157,7 +157,8 @@ def split_holdout(curves, frac, seed):
         k = int(round(frac * len(idx))) if len(idx) >= 4 else 0
         held += list(rng.choice(idx, k, replace=False)) if k else []
     held = sorted(held)
-    fit = [i for i in range(n) if i not in set(held)]
+    held_set = set(held)
+    fit = [i for i in range(n) if i not in held_set]
     return curves.subset(fit), (curves.subset(held) if held else None)
 
 
