@@ -11,7 +11,7 @@ OUT     ?= out/default
 setup: llvm $(STAMP)
 
 llvm:
-	@$(PY) harness/llvm.py --ensure
+	@$(PY) scenes/llvm.py --ensure
 
 $(STAMP): pyproject.toml
 	@test -x $(VPY) || $(PY) -m venv $(VENV)

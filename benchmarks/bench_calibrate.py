@@ -35,13 +35,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import statistics  # noqa: E402
 import time  # noqa: E402
 
-import harness  # noqa: E402,F401
 import cv2  # noqa: E402
-import numpy as np  # noqa: E402
 
-from harness import lens as L  # noqa: E402
+from core import lens as L  # noqa: E402
+from scenes.render import render_fisheye
+from solvers import registry
 from solvers.circle import circle_robust, circle_tangent  # noqa: E402
 from solvers.extract import extract_curves  # noqa: E402
+from solvers.extract_synth import synth_room
 
 GOAL_S = 2.0
 
@@ -50,12 +51,10 @@ def _image(size, synthetic):
     m = L.preset("equisolid", (size, size))
     if not synthetic:
         try:
-            from scenes.render import render_fisheye
             r = render_fisheye("room", m, spp=16, seed=0)
             return cv2.imread(r["image.png"], cv2.IMREAD_UNCHANGED), "room render (spp 16)"
         except Exception as e:  # the renderer is optional for this benchmark
             print(f"(renderer unavailable: {e}; using the synthetic room)")
-    from solvers.extract_synth import synth_room
     return synth_room(m, noise=2.0, ss=2).image, "synthetic room"
 
 
@@ -74,7 +73,6 @@ def _t(fn, key=None):
 def main():
     cv2.setNumThreads(args.threads)
     img, what = _image(args.size, args.synthetic)
-    from solvers import registry
 
     rows = {k: [] for k in ("circle robust", "circle tangent", "extract auto", "extract ridge", "fit")}
     n_curves = None

@@ -22,13 +22,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import harness  # noqa: E402,F401
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from harness import lens as L  # noqa: E402
-from harness.correct import METHODS, apply_map, build_map, clear_cache, make_view  # noqa: E402
-from harness.correct.methods import aniso_plan, aniso_taps, ellipse, fixed_maps, mip_plan, supersample_n  # noqa: E402
+from core import lens as L  # noqa: E402
+from correction import METHODS, apply_map, build_map, clear_cache, make_view  # noqa: E402
+from correction.methods import aniso_plan, aniso_taps, ellipse, fixed_maps, mip_plan, supersample_n  # noqa: E402
 
 
 def _t(fn):

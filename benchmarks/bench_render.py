@@ -26,9 +26,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-import harness  # noqa: E402,F401
-from harness import lens as L  # noqa: E402
-from harness import views as V  # noqa: E402
+from core import lens as L  # noqa: E402
+from core import views as V  # noqa: E402
 from scenes import render as R  # noqa: E402
 from scenes.plugin import register  # noqa: E402
 

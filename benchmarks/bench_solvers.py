@@ -16,9 +16,8 @@ import statistics
 import sys
 import time
 
-import harness  # noqa: F401  (sets up the environment before cv2 / drjit users)
-from harness import lens
-from harness.metrics.accuracy import angular_error
+from core import lens
+from metrics.accuracy import angular_error
 from solvers import registry
 from solvers.opencv_baseline import calibrate, synthetic_checker_views
 from solvers.oracle import from_truth, synthetic_room

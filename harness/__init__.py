@@ -1,17 +1,9 @@
-"""Fisheye correction measured against ground truth.
+"""Fisheye correction measured against ground truth: the orchestration floor.
 
-Importing this package points Dr.Jit at an LLVM >= 19 (see :mod:`harness.llvm`)
-before anything can import mitsuba; without one it stops with one line naming
-the Debian package to install, and exit code 2.
+``harness.runner`` turns suites into tasks, runs them and stores the results;
+``harness.cli`` is the command line (``python -m harness``), a thin layer over
+the Python API of the floors below (see ``ARCHITECTURE.md``).  Importing this
+package has no side effects: the LLVM set-up for Dr.Jit happens in
+:func:`scenes.plugin.register`, the one door to Mitsuba.
 """
-import sys as _sys
-
-from . import llvm as _llvm
-
-try:
-    LLVM_PATH = _llvm.configure()
-except _llvm.LLVMNotFoundError as _e:  # pragma: no cover - exercised in a subprocess test
-    print(f"error: {_e}", file=_sys.stderr)
-    raise SystemExit(2)
-
 __version__ = "0.1.0"

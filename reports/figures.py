@@ -7,6 +7,8 @@ from collections import defaultdict
 
 import numpy as np
 
+from metrics.figures import crops_figure
+
 
 def _plt():
     import matplotlib
@@ -43,8 +45,6 @@ def make_all(records, fig_dir) -> list[dict]:
 def crop_figures(groups, fig_dir):
     """Side-by-side centre crops (ground truth first) of each (scene, lens, view, scale) group."""
     import cv2
-
-    from harness.metrics.figures import crops_figure
 
     out = []
     order = ["ground truth", "nearest", "bilinear", "mipmap", "aniso", "supersample"]

@@ -16,7 +16,8 @@ import html
 import json
 import os
 
-from . import tables
+from reports import figures as F
+from reports import tables
 
 CAL_KEYS = ["scene", "lens", "lines", "noise_px", "solver"]
 CAL_METRICS = ["centre_err_px", "mean_arcmin", "p95_arcmin", "max_arcmin", "mean_aligned_arcmin",
@@ -105,7 +106,6 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
     write_results(records, out_dir)
     figs = []
     if figures:
-        from . import figures as F
         figs = F.make_all(records, os.path.join(out_dir, "figures"))
     md = [f"# {title}\n"]
     ok = sum(r.get("status") == "ok" for r in records)

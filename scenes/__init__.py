@@ -24,7 +24,7 @@ scene_params=None, use_cache=True, cache_dir=None, crop=None) -> dict``
 
 ``scenes.render.render_view(scene, view, *, lens=None, pose=None, spp=64, seed=0,
 out_dir=None, ...) -> dict``
-    Reference view (a :class:`harness.views.View`: perspective (cube faces
+    Reference view (a :class:`core.views.View`: perspective (cube faces
     too) through Mitsuba's built-in ``perspective`` sensor, equirect and
     cylindrical through the harness's sensors) from the fisheye camera's
     centre, pixel for pixel the rays of ``view.rays()``.
@@ -38,7 +38,7 @@ pose=None, view=None, spp=64, seed=0, out_dir, ...) -> dict``
 ``scenes.measure.line_centre_errors(gray, truth) -> (errors, line_ids)``
     Sub-pixel line centres of a render against the truth curves.
 
-``scenes.cli.register(sub)``
+``harness.cli.render.register(sub)``
     The ``python -m harness render`` subcommand.
 
 truth.json schema
@@ -51,6 +51,6 @@ plus ``boards`` (checker: pose, inner corners in world and pixels) and
 ``curves`` (darkroom clutter).  Camera frame: x right, y down, z forward;
 pixels in OpenCV convention.
 """
-from .library import SCENES, build
+from scenes.library import SCENES, build
 
 __all__ = ["SCENES", "build"]

@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import tempfile
+from importlib.metadata import version as _version
 
 import numpy as np
 
@@ -37,9 +38,7 @@ def _default(o):
 
 def key_of(obj) -> str:
     """SHA-256 (hex, first 32 digits) of the canonical JSON of ``obj`` plus library versions."""
-    import drjit
-    import mitsuba
-    full = {"obj": obj, "mitsuba": mitsuba.__version__, "drjit": drjit.__version__}
+    full = {"obj": obj, "mitsuba": _version("mitsuba"), "drjit": _version("drjit")}
     s = json.dumps(full, sort_keys=True, separators=(",", ":"), default=_default)
     return hashlib.sha256(s.encode()).hexdigest()[:32]
 

@@ -16,14 +16,16 @@ from __future__ import annotations
 import os
 import sys
 
+from core import lens as L
+from scenes import render as R
+from scenes.library import SCENES
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def scene_xml(name, lens=None, size=1024, spp=64, pose=None) -> str:
     """Mitsuba XML text of scene ``name`` seen through ``lens`` (default: equidistant 185 deg)."""
-    from harness import lens as L
 
-    from . import render as R
     lens = lens or L.preset("equidistant", image_size=(size, size), fov_deg=185.0)
     sc = R.resolve_scene(name, lens)
     settings = R.render_settings(spp, 0)
@@ -31,7 +33,6 @@ def scene_xml(name, lens=None, size=1024, spp=64, pose=None) -> str:
 
 
 def main(argv=None) -> int:
-    from .library import SCENES
     out = (argv or sys.argv[1:] or [HERE])[0]
     for name in SCENES:
         path = os.path.join(out, f"{name}.xml")

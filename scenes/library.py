@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .geometry import Scene, Wall, grid_positions, make_pose, pose_from_angles
+from scenes.geometry import Scene, Wall, grid_positions, make_pose, pose_from_angles
 
 AXES = np.eye(3)
 FAMILIES_XYZ = {"0": [1.0, 0.0, 0.0], "1": [0.0, 1.0, 0.0], "2": [0.0, 0.0, 1.0]}

@@ -12,7 +12,7 @@ uses them; it also selects the Mitsuba variant (``llvm_ad_rgb`` by default,
     lens's ``image_size``.  A film sample at continuous film position
     ``(x, y)`` (pixel centres at ``i + 0.5``) becomes the OpenCV pixel
     ``(u, v) = (x - 0.5, y - 0.5)`` and the ray is the zoo model's own
-    :func:`harness.lens.drjit_ops.unproject_drjit` (no second copy of any lens
+    :func:`scenes.drjit_ops.unproject_drjit` (no second copy of any lens
     formula).  The ray in our camera frame (x right, y down, z forward) is
     mapped to Mitsuba's local frame (+X left, +Y up, +Z forward) by
     ``diag(-1, -1, 1)``, then by ``to_world``.  Samples outside the field of
@@ -20,7 +20,7 @@ uses them; it also selects the Mitsuba variant (``llvm_ad_rgb`` by default,
     honoured (the position sample spans the crop window).
 
 ``equirect`` and ``cylindrical`` sensors
-    The panoramas of :mod:`harness.views` (``fov_deg``, ``vfov_deg``; the
+    The panoramas of :mod:`core.views` (``fov_deg``, ``vfov_deg``; the
     "rectangular" image of the paper is ``equirect``), pixel for pixel: see
     :func:`panorama_local_rays` (the same expressions as the views, evaluated
     on Dr.Jit arrays; a test checks the two agree at every pixel centre).
@@ -47,8 +47,12 @@ import os
 
 import numpy as np
 
-import harness  # noqa: F401  (LLVM set-up before mitsuba)
-from harness.errors import UsageError
+from core import lens as zoo
+from core import views as V
+from core.errors import UsageError
+from core.lens import NumpyOps
+from scenes import llvm
+from scenes.drjit_ops import drjit_ops, unproject_drjit
 
 DEFAULT_VARIANT = "llvm_ad_rgb"
 
@@ -67,6 +71,10 @@ def register(variant: str | None = None):
     when the variant cannot be set (no usable LLVM / CUDA).
     """
     global _registered
+    try:  # Dr.Jit reads DRJIT_LIBLLVM_PATH once, when it is first imported
+        llvm.configure()
+    except llvm.LLVMNotFoundError as e:
+        raise UsageError(str(e)) from None
     import mitsuba as mi
 
     want = variant or variant_name()
@@ -101,19 +109,16 @@ def to_world_matrix(R_world_from_cam, centre) -> np.ndarray:
 
 def panorama_local_rays(kind, size, fov_deg, vfov_deg, u, v, xp=np):
     """View-frame rays ``(x, y, z)`` of an ``equirect`` or ``cylindrical`` view:
-    :meth:`harness.views.View.local_rays_xp` itself, evaluated with ``xp`` =
+    :meth:`core.views.View.local_rays_xp` itself, evaluated with ``xp`` =
     numpy or drjit.  ``u, v`` are OpenCV pixel coordinates of an image of ``size``.
     """
-    from harness import views as V
-    from harness.lens import NumpyOps
-
     if kind not in ("equirect", "cylindrical"):
         raise ValueError(f"unknown panorama kind {kind!r}")
     view = V.VIEWS[kind](int(size[0]), int(size[1]), fov_deg=float(fov_deg), vfov_deg=float(vfov_deg))
     if xp is np:
         ops = NumpyOps
     else:
-        from harness.lens.drjit_ops import DrJitOps as ops
+        ops = drjit_ops(xp)
     return view.local_rays_xp(ops, u, v)
 
 
@@ -121,21 +126,19 @@ def panorama_local_rays(kind, size, fov_deg, vfov_deg, u, v, xp=np):
 # plugin classes (need a variant: defined inside register)
 # ---------------------------------------------------------------------------
 def _lens_from_props(props):
-    from harness import lens as L
     if "lens" in props:
         try:
             d = json.loads(props["lens"])
         except json.JSONDecodeError as e:
-            raise L.LensSpecError(f"fisheye sensor: 'lens' is not valid JSON: {e.msg}") from None
-        return L.from_dict(d)
+            raise zoo.LensSpecError(f"fisheye sensor: 'lens' is not valid JSON: {e.msg}") from None
+        return zoo.from_dict(d)
     if "lens_file" in props:
-        return L.load(props["lens_file"])
-    raise L.LensSpecError("fisheye sensor needs a 'lens' (JSON) or 'lens_file' property")
+        return zoo.load(props["lens_file"])
+    raise zoo.LensSpecError("fisheye sensor needs a 'lens' (JSON) or 'lens_file' property")
 
 
 def _define_plugins(mi):
     import drjit as dr
-    from harness.lens.drjit_ops import unproject_drjit
 
     def _local_to_world(sensor, x, y, z):
         # our frame -> Mitsuba local (diag(-1,-1,1)) -> world
@@ -188,7 +191,7 @@ def _define_plugins(mi):
                                  f"image_size {list(self.lens.image_size)}")
 
         def _rays(self, u, v):
-            return unproject_drjit(self.lens, u, v)
+            return unproject_drjit(dr, self.lens, u, v)
 
         def to_string(self):
             return f"FisheyeSensor[lens={self.lens!r}]"

@@ -29,12 +29,12 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from harness.errors import UsageError
-
-from . import cache as _cache
-from .geometry import Scene, pose_arrays, rot_axis
-from .library import SCENES, build
-from .plugin import register, to_world_matrix, variant_name
+from core import views as V
+from core.errors import UsageError
+from scenes import cache as _cache
+from scenes.geometry import Scene, pose_arrays, rot_axis
+from scenes.library import SCENES, build
+from scenes.plugin import register, to_world_matrix, variant_name
 
 #: bumped whenever a change alters rendered pixels or truth (part of the cache key)
 RENDER_VERSION = 2
@@ -453,8 +453,7 @@ def _board_truth(boards, project, mi, mscene, centre, size):
 # reference views
 # ---------------------------------------------------------------------------
 def as_view(view):
-    """A :class:`harness.views.View` from a View or its dict form (``view.to_dict()``)."""
-    from harness import views as V
+    """A :class:`core.views.View` from a View or its dict form (``view.to_dict()``)."""
     if isinstance(view, V.View):
         return view
     if isinstance(view, dict):
@@ -464,7 +463,7 @@ def as_view(view):
 
 def view_project(view, d_cam):
     """Output pixels ``(N, 2)`` and ``valid`` of camera-frame directions in ``view``
-    (:meth:`harness.views.View.project`, the inverse of ``view.rays_at``)."""
+    (:meth:`core.views.View.project`, the inverse of ``view.rays_at``)."""
     return as_view(view).project(d_cam)
 
 
@@ -497,7 +496,7 @@ def render_view(scene, view, *, lens=None, pose=None, spp=64, seed=0, out_dir=No
 
     Parameters
     ----------
-    view : harness.views.View or dict
+    view : core.views.View or dict
         perspective (cube faces included), equirect or cylindrical; its rays
         are in the fisheye camera frame of ``pose``.
     lens : LensModel or None

@@ -11,7 +11,8 @@ not contain the true lens pays its approximation floor.
 """
 from __future__ import annotations
 
-from .fit import FitResult, fit_curves
+from core.errors import UsageError
+from solvers.fit import FitResult, fit_curves
 
 #: baseline families (zoo model names) and one line on each
 BASELINES = {
@@ -46,7 +47,5 @@ def fit_baseline(curves, model, manhattan=False, refine_centre=True, **options) 
     FitResult
     """
     if model not in BASELINES:
-        from harness.errors import UsageError
-
         raise UsageError(f"unknown baseline {model!r}; valid: {', '.join(BASELINES)}")
     return fit_curves(curves, model, manhattan=manhattan, refine_centre=refine_centre, **options)

@@ -13,7 +13,7 @@
 
 Both take a grey or colour image (uint8, uint16 or float) and return
 ``(cx, cy, R)`` in OpenCV pixel coordinates; they raise
-:class:`harness.errors.UsageError` when no image circle is found.
+:class:`core.errors.UsageError` when no image circle is found.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 from scipy.optimize import least_squares
 
-from harness.errors import UsageError
+from core.errors import UsageError
 
 
 def to_grey(image) -> np.ndarray:

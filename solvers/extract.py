@@ -47,10 +47,10 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from harness.errors import UsageError
-
-from .circle import circle_robust, to_grey
-from .curves import CurveSet
+from core.errors import UsageError
+from core.lens import Equidistant, PaperPoly
+from solvers.circle import circle_robust, to_grey
+from solvers.curves import CurveSet
 
 # -- lens guess -----------------------------------------------------------------------------
 
@@ -61,7 +61,6 @@ def lens_guess(image_size, circle=None, fov_deg=185.0):
     Without a circle the frame is taken as full-frame fisheye: centre at the
     image centre and the half diagonal at ``fov_deg / 2``.
     """
-    from harness.lens import Equidistant
 
     w, h = (int(v) for v in image_size)
     if circle is None:
@@ -634,9 +633,8 @@ def straighten_lens(curves, image_size, circle, fov_deg=185.0, min_pts=20, max_p
 
     Returns
     -------
-    harness.lens.PaperPoly, or the equidistant guess when too few curves
+    core.lens.PaperPoly, or the equidistant guess when too few curves
     """
-    from harness.lens import PaperPoly
     from scipy.optimize import least_squares
 
     guess = lens_guess(image_size, circle, fov_deg)
@@ -700,7 +698,6 @@ def choose_mode(g, circle, sigmas, lens, split_tol_px, union_tol_deg, min_length
     more than 1/0.6 times theirs.  Images wider than 600 px are judged
     at half resolution (a quarter of the cost).
     """
-    from harness.lens import Equidistant
 
     h, w = g.shape
     k = 2 if min(w, h) > 600 else 1

@@ -24,7 +24,7 @@ class SynthImage:
     Attributes
     ----------
     image : (h, w) uint8
-    lens : harness.lens.LensModel
+    lens : core.lens.LensModel
         The true lens (its principal point is the image-circle centre).
     poles : (L, 3) float64
         Unit normal of each 3D line's plane through the camera centre.
@@ -109,7 +109,7 @@ def synth_room(lens, *, rot=(23.0, -14.0, 8.0), line_px=2.0, ss=4, wall=200, ink
 
     Parameters
     ----------
-    lens : harness.lens.LensModel
+    lens : core.lens.LensModel
     rot : (yaw, pitch, roll) degrees of the camera in the room.
     line_px : line width in output pixels.
     ss : supersampling factor of the drawing canvas.

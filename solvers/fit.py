@@ -41,12 +41,23 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from harness.errors import UsageError
-from harness.lens import MODELS, LensSpecError, NumpyOps
-
-from .objective import (ARCMIN, Packed, scatter, align_signs, family_labels, nearest_rotation,
-                        orthogonality_residuals, per_curve_rms, point_residuals, poles_through, rms_arcmin,
-                        smallest_eigvec, vanishing_directions)
+from core.errors import UsageError
+from core.geometry import (
+    ARCMIN,
+    align_signs,
+    family_labels,
+    nearest_rotation,
+    orthogonality_residuals,
+    per_curve_rms,
+    point_residuals,
+    poles_through,
+    rms_arcmin,
+    scatter,
+    smallest_eigvec,
+    vanishing_directions,
+)
+from core.lens import MODELS, LensSpecError, NumpyOps
+from solvers.objective import Packed
 
 TWO_PI = 2.0 * math.pi
 #: the refined centre stays within this fraction of the circle radius of the circle's centre
@@ -62,7 +73,7 @@ class Family:
     Attributes
     ----------
     model : str
-        Zoo model name (``harness.lens.MODELS``).
+        Zoo model name (``core.lens.MODELS``).
     init : callable(R, theta_nom) -> x0
         Start vector from the circle radius and a nominal half field of view.
     decode : callable(x, R) -> dict

@@ -1,27 +1,14 @@
-"""The great-circle objective (the paper's) and the Manhattan term (the extension).
+"""The curves of a set packed once into one point array and an index (:class:`Packed`).
 
-Points of the image of one straight 3D line, mapped to the unit sphere by a
-lens, lie on a great circle.  Per curve the circle's pole ``n`` is the
-eigenvector of the smallest eigenvalue of the scatter ``sum p p^T`` of its
-sphere points, and a point's spherical distance to the circle is
-``asin(|p . n|)``.  The paper minimises the sum of the squared distances.
-
-The vanishing direction of a family of parallel lines is orthogonal to every
-pole of the family: the smallest eigenvector of ``sum n n^T`` over the
-family's poles.  In a Manhattan scene the vanishing directions of three
-families are mutually orthogonal; ``asin(|v_a . v_b|)`` is the residual of
-that constraint.
-
-Everything here is vectorised over curves (batched ``eigh``); the curves of a
-set are packed once into one point array and an index (:class:`Packed`).
+The great-circle objective (the paper's) and the Manhattan term (the
+extension) evaluate the sphere geometry of :mod:`core.geometry` on these
+arrays; :mod:`solvers.fit` minimises them.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-
-ARCMIN = 60.0 * 180.0 / np.pi  # radians -> arcminutes
 
 
 @dataclass
@@ -58,120 +45,3 @@ class Packed:
                    len(curves), np.asarray(curves.families, int))
 
 
-def scatter(rays, idx, n_curves):
-    """Per-curve scatter matrices ``sum p p^T`` (n_curves, 3, 3), by ``bincount`` on the six entries."""
-    S = np.empty((n_curves, 3, 3))
-    for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
-        s = np.bincount(idx, weights=rays[:, a] * rays[:, b], minlength=n_curves)
-        S[:, a, b] = s
-        S[:, b, a] = s
-    return S
-
-
-def smallest_eigvec(S):
-    """Unit eigenvector of the smallest eigenvalue of each symmetric 3x3 in ``S``."""
-    w, V = np.linalg.eigh(S)
-    return V[..., :, 0]
-
-
-def align_signs(vecs, ref):
-    """Flip each row of ``vecs`` to point the way of the same row of ``ref``."""
-    if ref is None or ref.shape != vecs.shape:
-        return vecs
-    s = np.sign(np.sum(vecs * ref, axis=1))
-    s[s == 0] = 1.0
-    return vecs * s[:, None]
-
-
-def curve_poles(rays, idx, n_curves, ref=None):
-    """Great-circle pole of every curve (n_curves, 3), signs aligned to ``ref``."""
-    return align_signs(smallest_eigvec(scatter(rays, idx, n_curves)), ref)
-
-
-def point_residuals(rays, poles, idx, signed=True):
-    """Spherical distance of each point to its curve's great circle (rad).
-
-    ``asin(p . n)`` (signed, smooth for least squares) or ``asin(|p . n|)``.
-    """
-    dot = np.sum(rays * poles[idx], axis=1)
-    if not signed:
-        dot = np.abs(dot)
-    return np.arcsin(np.clip(dot, -1.0, 1.0))
-
-
-def great_circle_residuals(rays, idx, n_curves, ref=None):
-    """Point residuals (rad) and poles for the rays of packed curves."""
-    poles = curve_poles(rays, idx, n_curves, ref)
-    return point_residuals(rays, poles, idx), poles
-
-
-def family_labels(families, min_curves=2):
-    """Family labels (>= 0) that have at least ``min_curves`` curves, sorted."""
-    fam = np.asarray(families, int)
-    labs, counts = np.unique(fam[fam >= 0], return_counts=True)
-    return [int(l) for l, c in zip(labs, counts) if c >= min_curves]
-
-
-def vanishing_directions(poles, families, labels, ref=None):
-    """Vanishing direction of each family in ``labels`` (len(labels), 3).
-
-    The unit vector most orthogonal to the family's poles (smallest
-    eigenvector of ``sum n n^T``), signs aligned to ``ref``.
-    """
-    fam = np.asarray(families, int)
-    S = np.stack([poles[fam == l].T @ poles[fam == l] for l in labels])
-    return align_signs(smallest_eigvec(S), ref)
-
-
-def orthogonality_residuals(vdirs):
-    """``asin(v_a . v_b)`` for every pair of vanishing directions (rad, signed)."""
-    n = len(vdirs)
-    ia, ib = np.triu_indices(n, 1)
-    dot = np.sum(vdirs[ia] * vdirs[ib], axis=1)
-    return np.arcsin(np.clip(dot, -1.0, 1.0))
-
-
-def rms_arcmin(res):
-    """Root mean square of residuals in radians, in arcminutes."""
-    res = np.asarray(res, float)
-    return float(np.sqrt(np.mean(res * res)) * ARCMIN) if res.size else float("nan")
-
-
-def per_curve_rms(res, idx, n_curves):
-    """RMS residual of every curve (rad)."""
-    ss = np.bincount(idx, weights=res * res, minlength=n_curves)
-    nn = np.bincount(idx, minlength=n_curves)
-    return np.sqrt(ss / np.maximum(nn, 1))
-
-
-def perpendicular_basis(v):
-    """Two unit vectors ``(b1, b2)`` spanning the plane orthogonal to each row of ``v``."""
-    v = np.asarray(v, float)
-    helper = np.where(np.abs(v[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
-    b1 = np.cross(v, helper)
-    b1 /= np.linalg.norm(b1, axis=1, keepdims=True)
-    b2 = np.cross(v, b1)
-    return b1, b2
-
-
-def poles_through(S, v):
-    """Pole of the best great circle through ``+-v`` for each scatter in ``S``.
-
-    Minimises ``n^T S n`` over unit ``n`` orthogonal to ``v`` (one row of
-    ``v`` per scatter): the smallest eigenvector of the 2x2 restriction of
-    ``S`` to the plane ``v^perp``.
-    """
-    b1, b2 = perpendicular_basis(v)
-    B = np.stack([b1, b2], 2)  # (n, 3, 2)
-    A = np.einsum("nia,nij,njb->nab", B, S, B)
-    e = smallest_eigvec(A)  # (n, 2)
-    return np.einsum("nia,na->ni", B, e)
-
-
-def nearest_rotation(V):
-    """The rotation nearest to ``V`` (columns = directions), flipping the last column if needed."""
-    U, _, Wt = np.linalg.svd(V)
-    Q = U @ Wt
-    if np.linalg.det(Q) < 0:
-        Q[:, -1] *= -1
-    return Q

@@ -11,7 +11,7 @@ over the field, corners + Gaussian noise).
 (theta < 90 deg); views with any corner beyond ``max_theta_deg`` (default
 88) are left out.  The result is returned as a zoo ``kannala_brandt`` lens
 whose polynomial is extended to the requested field of view as far as it
-stays monotonic (``harness.lens.KannalaBrandt`` takes theta from the ray, so
+stays monotonic (``core.lens.KannalaBrandt`` takes theta from the ray, so
 the extension beyond 90 deg is the fitted polynomial's extrapolation).
 """
 from __future__ import annotations
@@ -22,10 +22,9 @@ import time
 import cv2
 import numpy as np
 
-from harness.errors import UsageError
-
-from .fit import build_lens
-from .oracle import rotation_xyz
+from core.errors import UsageError
+from solvers.fit import build_lens
+from solvers.oracle import rotation_xyz
 
 
 def board_points(board=(9, 6), square=0.08):

@@ -27,10 +27,9 @@ import os
 
 import numpy as np
 
-from harness import lens as _lens
-from harness.errors import UsageError
-
-from .curves import CurveSet
+from core import lens as _lens
+from core.errors import UsageError
+from solvers.curves import CurveSet
 
 #: the room: half extents of the box (x, y, z) in scene units
 ROOM_HALF = (2.0, 1.5, 2.5)
@@ -156,7 +155,7 @@ def synthetic_room(lens, rotation_deg=(17.0, -23.0, 11.0), offset=(0.31, -0.22, 
 
     Parameters
     ----------
-    lens : harness.lens.LensModel or dict
+    lens : core.lens.LensModel or dict
         The true lens (a zoo model or its dict).
     rotation_deg : 3 floats
         Camera orientation, ``R_world_from_cam = Rz Ry Rx`` (degrees).  (0, 0, 0)

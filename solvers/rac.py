@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from harness.errors import UsageError
+from core.errors import UsageError
 
 
 def _as_views(image_points, board_points):

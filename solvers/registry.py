@@ -38,10 +38,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-from harness.errors import UsageError
-
-from .baselines import BASELINES, fit_baseline
-from .fit import fit_curves
+from core.errors import UsageError
+from solvers import extract
+from solvers.baselines import BASELINES, fit_baseline
+from solvers.fit import fit_curves
+from solvers.opencv_baseline import calibrate, corners_from_images
 
 
 @dataclass
@@ -81,8 +82,6 @@ def _baseline(model, manhattan):
 
 def _opencv(curves=None, views=None, images=None, image_size=None, board=(9, 6), square=0.08, fov_deg=185.0,
             **opt):
-    from .opencv_baseline import calibrate, corners_from_images
-
     if views is None and images is None:
         raise UsageError("opencv_checker is target-based: pass views=[(object_points, image_points), ...] "
                          "or images=[...] (checkerboard), not curves")
@@ -152,10 +151,6 @@ def solve(name, curves=None, image=None, **options) -> SolveResult:
     if curves is None:
         if image is None:
             raise UsageError(f"solver {name} needs curves= (a CurveSet) or image=")
-        try:
-            from .extract import extract_curves
-        except ImportError as e:
-            raise UsageError(f"automatic line extraction (solvers.extract.extract_curves) is not available: {e}")
-        curves = extract_curves(image, circle=options.pop("circle", None), **options.pop("extract_options", {}))
+        curves = extract.extract_curves(image, circle=options.pop("circle", None), **options.pop("extract_options", {}))
     res = entry.fn(curves, **options)
     return SolveResult(name, res.lens, {"solver": name, **res.diagnostics})

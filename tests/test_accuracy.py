@@ -1,11 +1,12 @@
-"""harness.metrics.accuracy against closed forms."""
+"""metrics.accuracy against closed forms."""
 import math
 
 import numpy as np
 import pytest
 
-from harness import lens
-from harness.metrics import accuracy as acc
+from core import lens
+from metrics import accuracy as acc
+from solvers.floor import best_member
 from solvers.oracle import from_truth, rotation_xyz, synthetic_room
 
 ARCMIN = 60 * 180 / math.pi
@@ -69,10 +70,10 @@ def test_spherical_residual_zero_for_truth_and_sigma_scaled(eqd):
 
 def test_approximation_floor_zero_in_family_positive_outside():
     m = lens.preset("stereographic", (256, 256), 185.0)
-    assert acc.approximation_floor(m, "stereographic")["mean"] < 1e-6
-    f = acc.approximation_floor(m, "equidistant")
+    assert acc.approximation_floor(m, *best_member(m, "stereographic"))["mean"] < 1e-6
+    f = acc.approximation_floor(m, *best_member(m, "equidistant"))
     assert f["mean"] > 100  # measured 217.6 arcmin: one f cannot turn 2 tan(t/2) into t
-    assert acc.approximation_floor(m, "paper_poly")["mean"] < 0.1  # measured 0.0543
+    assert acc.approximation_floor(m, *best_member(m, "paper_poly"))["mean"] < 0.1  # measured 0.0543
 
 
 def test_valley_records_and_plot(tmp_path, eqd):

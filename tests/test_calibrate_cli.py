@@ -5,9 +5,9 @@ import cv2
 import numpy as np
 import pytest
 
-import harness  # noqa: F401
-from harness import lens
+from core import lens
 from harness.cli import main
+from metrics.accuracy import angular_error
 from solvers.extract_synth import synth_room
 
 
@@ -54,7 +54,6 @@ def test_calibrate_synthetic_room(room_png, tmp_path, capsys):
     d = json.loads((out / "diagnostics.json").read_text())
     assert d["solver"] == "paper+manhattan" and d["circle"]["method"] == "robust"
     assert d["lines"]["n_curves"] >= 30                         # measured 59
-    from harness.metrics.accuracy import angular_error
     e = angular_error(m, est)
     assert e["mean"] < 20.0      # measured 6.7 arcmin at 320 px (1 px = 55 arcmin)
     assert "perspective" in d.get("corrected", {}) and (out / "corrected_perspective.png").is_file()
@@ -131,5 +130,4 @@ def test_lines_from_truth_json(tmp_path, capsys):
     assert rc == 0, err
     d = json.loads((out / "diagnostics.json").read_text())
     assert d["circle"]["method"] == "truth" and d["lines"]["n_curves"] >= 50   # measured 85
-    from harness.metrics.accuracy import angular_error
     assert angular_error(m, lens.load(str(out / "model.json")))["mean"] < 2.0   # measured 0.17 arcmin

@@ -2,9 +2,8 @@
 import numpy as np
 import pytest
 
-import harness  # noqa: F401  (LLVM discovery before anything else)
-from harness import lens
-from harness.errors import UsageError
+from core import lens
+from core.errors import UsageError
 from solvers.circle import circle_robust, circle_tangent
 from solvers.extract_synth import synth_room
 

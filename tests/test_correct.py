@@ -1,7 +1,7 @@
 """Correction: maps, scale, methods, against exact analytic ground truth.
 
 Fisheye images and reference views come from procedural radiance over ray
-directions (harness.correct.synthetic), supersampled through
+directions (correction.synthetic), supersampled through
 ``lens.unproject`` / ``view.rays_at``: the truth is exact up to the pixel box
 filter.  Every threshold has the measured value beside it (this machine,
 opencv 5.1, numpy 2.4).
@@ -12,14 +12,22 @@ import cv2
 import numpy as np
 import pytest
 
-import harness  # noqa: F401  (LLVM path before anything else)
-from harness import lens as L
-from harness.correct import (INVALID, METHODS, build_map, centre_magnification, correct, magnification,
-                             source_positions,
-                             make_view, view_at_scale)
-from harness.correct import synthetic as S
-from harness.errors import UsageError
-from harness.views import EquirectView, PerspectiveView
+from core import lens as L
+from core.errors import UsageError
+from core.views import EquirectView, PerspectiveView
+from correction import (
+    INVALID,
+    METHODS,
+    build_map,
+    centre_magnification,
+    correct,
+    magnification,
+    make_view,
+    source_positions,
+    view_at_scale,
+)
+from correction import synthetic as S
+from correction.methods import _apply_mipmap, _border, mip_plan
 
 ZOO = [n for n in L.MODELS if n != "orthographic"]  # orthographic stops at 180 deg; tested at 170 below
 
@@ -394,7 +402,6 @@ def test_every_model_every_view_psnr(name):
 
 def test_mipmap_sparse_second_level_is_exact():
     """The sparse plan (second level sampled only where it is blended) gives the dense plan's output."""
-    from harness.correct.methods import _apply_mipmap, _border, mip_plan
 
     m = _lens("equisolid", (768, 768))
     v = view_at_scale(m, "perspective", 0.6, fov_deg=120)      # minified centre, magnified rim

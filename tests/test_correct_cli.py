@@ -1,14 +1,12 @@
 """``python -m harness correct``: outputs, sizes, and one-line errors with exit code 2."""
-import json
 
 import cv2
 import numpy as np
 import pytest
 
-import harness  # noqa: F401
-from harness import lens as L
+from core import lens as L
+from correction import centre_magnification, make_view
 from harness.cli import main
-from harness.correct import centre_magnification, make_view
 
 
 @pytest.fixture

@@ -3,18 +3,15 @@
 Accuracy is the angular distance of every extracted point's *true* ray to the
 great circle of the truth line its curve lies on (arcmin).
 """
-import math
 
 import cv2
 import numpy as np
 import pytest
 
-import harness  # noqa: F401
-from harness import lens
+from core import lens
 from solvers.curves import CurveSet
-from solvers.extract import (draw_curves, extract_curves, group_families, lens_guess, merge_curves,
-                             split_curves)
-from solvers.extract_synth import match_truth, synth_room
+from solvers.extract import draw_curves, extract_curves, group_families, lens_guess, merge_curves, split_curves
+from solvers.extract_synth import match_truth, self_residual_arcmin, synth_room, truth_poles
 
 
 def _purity(cs, truth_fam, line):
@@ -131,8 +128,6 @@ def _render(scene, size, tmp, spp=16, **kw):
 
 
 def _render_accuracy(img, truth):
-    from solvers.extract_synth import truth_poles
-
     m = lens.from_dict(truth["lens"])
     cs = extract_curves(img, seed=0)
     poles, fam, vis = truth_poles(truth)
@@ -143,7 +138,6 @@ def _render_accuracy(img, truth):
 def test_render_room_256(tmp_path):
     """Dense wide lines at 256 px: 'auto' takes their edges (stripe borders, straight lines
     too, but not the truth centre lines), so straightness is measured under the true lens."""
-    from solvers.extract_synth import self_residual_arcmin
 
     img, truth = _render("room", 256, tmp_path)
     cs, e, line, fam, vis = _render_accuracy(img, truth)
@@ -176,7 +170,6 @@ def test_render_room_1024(tmp_path):
 ])
 def test_render_scenes_256_straightness(tmp_path, scene, min_curves, max_mean, max_p95):
     """Every extracted curve must be straight under the true lens (arcmin; 1 px = 65 arcmin)."""
-    from solvers.extract_synth import self_residual_arcmin
 
     img, truth = _render(scene, 256, tmp_path)
     cs = extract_curves(img, seed=0)

@@ -10,6 +10,8 @@ import time
 
 import pytest
 
+from harness.runner.suite import expand, load_suite
+
 from .conftest import ROOT
 
 TINY = """
@@ -181,8 +183,6 @@ def test_check_gate_passes_then_fails_on_a_worsened_metric(tmp_path, cache):
 
 
 def test_a_correction_sections_fov_is_the_views_not_the_lenses(tmp_path):
-    from harness.runner.suite import expand, load_suite
-
     p = tmp_path / "s.toml"
     p.write_text('name = "s"\n[render]\nsize = 64\nfov = 185.0\n[correction]\nfov = 60.0\nscales = [1]\n'
                  '[[calibration]]\nlens_fov = 170.0\nsolvers = ["paper"]\n')

@@ -2,17 +2,16 @@
 import json
 import math
 import os
-import subprocess
-import sys
 
 import cv2
 import numpy as np
 import pytest
 
-from harness import lens
-from harness.lens import LensSpecError
+from core import lens
+from core.lens import LensSpecError
+from scenes import llvm
 
-from .conftest import DATA, ROOT
+from .conftest import DATA
 
 SIZE = (640, 480)
 
@@ -277,20 +276,8 @@ def test_bad_json_file(tmp_path):
 
 
 def test_llvm_found_and_configured():
-    import harness
-    from harness import llvm
-    assert llvm.library_version(harness.LLVM_PATH) >= 19
-    assert os.environ["DRJIT_LIBLLVM_PATH"] == harness.LLVM_PATH
+    path = llvm.configure()
+    assert llvm.library_version(path) >= 19
+    assert os.environ["DRJIT_LIBLLVM_PATH"] == path
     assert llvm.library_version("libLLVM-15.so.1") == 15
     assert llvm.library_version("libLLVM.so.19.1") == 19
-
-
-def test_no_llvm_is_one_line_exit_2(tmp_path):
-    (tmp_path / "libLLVM-15.so.1").write_bytes(b"")
-    env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"}
-    env["HARNESS_LLVM_SEARCH_PATH"] = str(tmp_path)
-    r = subprocess.run([sys.executable, "-c", "import harness"], cwd=ROOT, env=env,
-                       capture_output=True, text=True)
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "libllvm19" in lines[0] and "found: 15" in lines[0], r.stderr

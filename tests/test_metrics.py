@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-import harness  # noqa: F401  (LLVM path before anything else)
-from harness.metrics.flicker import flicker_index, tof
-from harness.metrics.image import mosaic_index, psnr, ssim
-from harness.metrics.mosaic import magnification_from_map, mosaic_details
+from metrics.flicker import flicker_index, tof
+from metrics.image import mosaic_index, psnr, ssim
+from metrics.mosaic import magnification_from_map, mosaic_details
 
 
 def _rng(seed=0):

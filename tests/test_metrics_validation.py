@@ -3,7 +3,7 @@
 A procedural scene (a zone plate and a checkered room, both in a generic
 pose) is rendered by supersampling through the true lens (fisheye, 128^2
 equidistant, 185 deg) and through each output view (the reference), then the
-fisheye is corrected by ``harness.correct`` and scored.  Every threshold is
+fisheye is corrected by ``correction`` and scored.  Every threshold is
 set from the measured number in the comment beside it, with a margin; the
 orderings are the issue's claims, measured.
 """
@@ -11,9 +11,10 @@ import math
 
 import pytest
 
-import harness  # noqa: F401
-from harness import lens as L
-from harness.metrics import sweep as S
+from core import lens as L
+from correction import view_at_scale
+from harness.runner import sweep as S
+from metrics.flicker import flicker_index, flicker_index_matched
 
 LENS = L.preset("equidistant", image_size=(128, 128))
 ZONE = S.ProceduralScene("zoneplate", k=10).posed()
@@ -126,9 +127,6 @@ def test_excess_formula_charges_static_blur_on_hard_edges_and_the_matched_varian
     """The ground truth itself, blurred by half a fisheye pixel (no temporal artefact at all)."""
     import cv2
     import numpy as np
-
-    from harness.correct import view_at_scale
-    from harness.metrics.flicker import flicker_index, flicker_index_matched
 
     out = {}
     for name, scene in (("check", CHECK), ("zone", ZONE)):

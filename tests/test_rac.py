@@ -2,9 +2,10 @@
 import numpy as np
 import pytest
 
-import harness  # noqa: F401
-from harness import lens
-from harness.errors import UsageError
+from core import lens
+from core.errors import UsageError
+from core.lens import load_ocamcalib
+from solvers.circle import circle_robust, to_grey
 from solvers.extract_synth import rotation
 from solvers.rac import rac_centre, rac_linear
 
@@ -60,7 +61,6 @@ def test_bad_input():
 
 def test_real_ladybug_corners_vs_ocamcalib(shared_real):
     """RAC on the Ladybug sample set's corners (several views) beside OCamCalib's centre."""
-    from harness.lens import load_ocamcalib
 
     d = shared_real / "ladybug"
     if not (d / "LadyBugPts_corners.csv").exists():
@@ -89,7 +89,6 @@ def test_rac_on_a_checker_render_beside_the_circle(tmp_path):
     import cv2
 
     render = pytest.importorskip("scenes.render")
-    from solvers.circle import circle_robust, to_grey
 
     m = lens.preset("equisolid", (256, 256))
     r = render.render_fisheye("checker", m, spp=16, seed=0, out_dir=str(tmp_path / "c"), use_cache=False)

@@ -12,15 +12,17 @@ import cv2
 import numpy as np
 import pytest
 
-from harness import lens as L
-from harness import views as V
-from harness.errors import UsageError
+from core import lens as L
+from core import views as V
+from core.errors import UsageError
 
 from .conftest import ROOT
 
 mi = pytest.importorskip("mitsuba")
+from harness.cli import main
 from scenes import render as R  # noqa: E402
 from scenes.geometry import Scene, Wall  # noqa: E402
+from scenes.library import _box_walls
 from scenes.measure import line_centre_errors  # noqa: E402
 from scenes.plugin import register  # noqa: E402
 
@@ -163,7 +165,6 @@ def test_pixels_outside_the_field_of_view_are_black(room256):
 def _marker_scene(pose):
     """Dark box with one bright square up-right of the camera's axis and a dim one to the left."""
     walls = []
-    from scenes.library import _box_walls
     for w, _, _ in _box_walls((0, 0, 0), (6, 6, 6), 0.0):
         walls.append(w)
     R, c = np.asarray(pose["R_world_from_cam"]), np.asarray(pose["centre"])
@@ -396,7 +397,6 @@ def test_cli_render_writes_image_and_truth(tmp_path):
     ["--frames", "0"], ["--frames", "2", "--motion", "spin:0.1"],
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(argv, tmp_path, capsys):
-    from harness.cli import main
     # later options override the small defaults given first
     rc = main(["render", "--size", "32", "--spp", "4", "--out", str(tmp_path / "o"), *argv])
     err = capsys.readouterr().err
@@ -438,7 +438,6 @@ def test_line_centres_room512_tent_beats_box(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("scene", ["room", "checker", "corridor", "lines", "darkroom"])
 def test_cli_every_scene_and_every_lens(scene, tmp_path, capsys):
-    from harness.cli import main
     for name in L.MODELS:
         fov = "180" if name == "orthographic" else "185"
         out = tmp_path / name

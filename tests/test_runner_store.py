@@ -4,8 +4,6 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 from harness.runner.store import Store, config_hash
 from reports import gate
 

@@ -6,11 +6,12 @@ import cv2
 import numpy as np
 import pytest
 
-from harness import lens as L
+from core import lens as L
 
 mi = pytest.importorskip("mitsuba")
 import scenes  # noqa: E402
 from scenes import render as R  # noqa: E402
+from scenes.export import HERE
 from scenes.measure import line_centre_errors  # noqa: E402
 from scenes.plugin import register  # noqa: E402
 
@@ -158,7 +159,6 @@ def test_scene_xml_is_valid_for_every_scene(renders):
 def test_shipped_xml_files_load_and_are_current(name):
     """scenes/<name>.xml (python -m scenes.export) loads with plain mi.load_file and matches the builder."""
     import xml.etree.ElementTree as ET
-    from scenes.export import HERE
     path = os.path.join(HERE, f"{name}.xml")
     scene = mi.load_file(path)
     sc = R.resolve_scene(name, L.preset("equidistant", image_size=(1024, 1024)))

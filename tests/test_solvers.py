@@ -8,12 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from harness import lens
-from harness.errors import UsageError
-from harness.metrics.accuracy import angular_error, approximation_floor, centre_error_px
-from solvers import registry
+from core import lens
+from core.errors import UsageError
+from metrics.accuracy import ambiguity_valley, angular_error, approximation_floor, centre_error_px
+from solvers import extract, registry
 from solvers.curves import CurveSet
 from solvers.fit import FAMILIES, fit_curves, raw_model, raw_rays
+from solvers.floor import best_member
 from solvers.opencv_baseline import synthetic_checker_views
 from solvers.oracle import from_truth, line_image, synthetic_room
 
@@ -85,8 +86,6 @@ def test_from_truth_noise_outliers_and_path(tmp_path):
 # -- the ambiguity ------------------------------------------------------------
 
 def test_valley_leaves_the_objective_unchanged_and_manhattan_breaks_it():
-    from harness.metrics.accuracy import ambiguity_valley
-
     m, t = room("equisolid")
     rec = ambiguity_valley(m, from_truth(t), [0.5, 1.0, 2.0])
     for r in rec:
@@ -107,7 +106,7 @@ def test_valley_leaves_the_objective_unchanged_and_manhattan_breaks_it():
 def test_well_posed_noise_free_within_floor(name):
     """paper+manhattan, oracle, noise-free: within the poly5 floor + 0.05 arcmin."""
     m, t = room(name)
-    floor = approximation_floor(m, "paper_poly")
+    floor = approximation_floor(m, *best_member(m, "paper_poly"))
     r = registry.solve("paper+manhattan", curves=from_truth(t))
     assert r.diagnostics["converged"], r.diagnostics["reason"]
     e = angular_error(m, r.lens)
@@ -246,12 +245,6 @@ def test_every_registered_solver_runs():
 
 def test_image_input_goes_through_extraction(monkeypatch):
     """image= runs solvers.extract.extract_curves (replaced here by the oracle) and then the solver."""
-    try:
-        import solvers.extract as ex
-    except ImportError:
-        with pytest.raises(UsageError, match="extraction"):
-            registry.solve("paper", image=np.zeros((64, 64)))
-        return
     m, t = room("equidistant", size=256)
     seen = {}
 
@@ -259,7 +252,7 @@ def test_image_input_goes_through_extraction(monkeypatch):
         seen.update(shape=image.shape, circle=circle, kw=kw)
         return from_truth(t)
 
-    monkeypatch.setattr(ex, "extract_curves", fake)
+    monkeypatch.setattr(extract, "extract_curves", fake)
     r = registry.solve("paper+manhattan", image=np.zeros((256, 256)), circle=(1.0, 2.0, 3.0),
                        extract_options={"seed": 3}, max_points_per_curve=40)
     assert seen == {"shape": (256, 256), "circle": (1.0, 2.0, 3.0), "kw": {"seed": 3}}

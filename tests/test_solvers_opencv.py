@@ -1,7 +1,7 @@
 """The target-based baseline's corner path on an analytically rendered checkerboard view."""
 import numpy as np
 
-from harness import lens
+from core import lens
 from solvers.opencv_baseline import board_points, corners_from_images
 
 

@@ -1,7 +1,7 @@
-"""Slow tier: the lens x solver table at sigma = 0.1 px (the full table: python -m solvers.fit_table)."""
+"""Slow tier: the lens x solver table at sigma = 0.1 px (the full table: python -m reports.fit_table)."""
 import pytest
 
-from solvers.fit_table import LENSES, fmt_row, run_table
+from reports.fit_table import LENSES, fmt_row, run_table
 
 
 @pytest.mark.slow

@@ -5,10 +5,9 @@ import math
 import numpy as np
 import pytest
 
-import harness  # noqa: F401
-from harness import lens as L
-from harness.metrics import figures as F
-from harness.metrics import sweep as S
+from core import lens as L
+from harness.runner import sweep as S
+from metrics import figures as F
 
 LENS = L.preset("equisolid", image_size=(96, 96))
 ZONE = S.ProceduralScene("zoneplate", k=8).posed()

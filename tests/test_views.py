@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from harness import views as V
-from harness.errors import UsageError
+from core import views as V
+from core.errors import UsageError
 
 
 @pytest.mark.parametrize("view", [

@@ -12,18 +12,17 @@ import os
 import sys
 import time
 
-from ..errors import UsageError
+from core.errors import UsageError
+from harness.runner.tasks import run_task
 
 
 def _init_worker(threads: int, cache_dir: str | None):
     os.environ["HARNESS_THREADS"] = str(threads)
     if cache_dir:
         os.environ["HARNESS_CACHE_DIR"] = cache_dir
-    import harness  # noqa: F401  (LLVM set-up before anything imports drjit)
 
 
 def _call(config):
-    from .tasks import run_task
     return run_task(config)
 
 

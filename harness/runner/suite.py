@@ -43,9 +43,16 @@ from __future__ import annotations
 import itertools
 import math
 import os
+
 import tomllib
 
-from ..errors import UsageError
+import correction as correct
+import scenes
+from core import lens as _lens
+from core.errors import UsageError
+from core.views import VIEWS
+from harness.runner import tasks
+from solvers import registry as sreg
 
 SUITES_DIR = os.path.join(os.path.dirname(os.path.dirname(__file__)), "suites")
 
@@ -152,8 +159,6 @@ def _check_render(path, sec, r):
 
 
 def _validate_section(path, sec, s, render, reg):
-    from .. import lens as _lens
-
     _check_render(path, sec, render)
     fov = render["fov"]
     _check_names(path, sec, "scenes", _as_list(s.get("scenes", [])), reg["scenes"])
@@ -188,12 +193,6 @@ def _validate_section(path, sec, s, render, reg):
 
 def registries() -> dict:
     """Valid names of every registry the suites refer to (imported lazily)."""
-    import scenes
-    from solvers import registry as sreg
-
-    from .. import correct
-    from ..views import VIEWS
-    from . import tasks
 
     return {"scenes": list(scenes.SCENES), "solvers": list(sreg.SOLVERS), "methods": list(correct.METHODS),
             "views": list(VIEWS), "circle_methods": list(tasks.CIRCLE_METHODS)}

@@ -13,7 +13,7 @@ task returns its error text and the sweep goes on.
   sequence) with the true or a recovered lens, at one scale with one method;
   PSNR, SSIM, mosaic and flicker against the ground-truth reference render of
   the same view and size, with the ground truth's own floor
-  (:func:`harness.metrics.sweep.run_scale_sweep` does the scoring).
+  (:func:`harness.runner.sweep.run_scale_sweep` does the scoring).
 """
 from __future__ import annotations
 
@@ -24,6 +24,20 @@ import time
 import traceback
 
 import numpy as np
+
+from core import lens
+from core import lens as _lens
+from harness.runner.store import config_hash
+from harness.runner.sweep import SweepCase, run_scale_sweep
+from metrics import accuracy
+from scenes import plugin
+from scenes.render import render_fisheye, render_sequence, render_view
+from solvers import circle, oracle
+from solvers.circle import to_grey
+from solvers.extract import draw_curves, extract_curves
+from solvers.floor import best_member
+from solvers.rac import rac_centre
+from solvers.registry import solve
 
 CIRCLE_METHODS = ("tangent", "robust", "rac")
 
@@ -59,13 +73,10 @@ def save_png(path, img):
 
 
 def _setup():
-    import harness  # noqa: F401
-
     threads = os.environ.get("HARNESS_THREADS")
     if threads:
         import cv2
         cv2.setNumThreads(int(threads))
-        from scenes import plugin
         plugin.register()
         import drjit as dr
         # never 1: with a single Dr.Jit thread Mitsuba's EXR writer
@@ -89,7 +100,6 @@ def run_task(config: dict):
 
 # -- shared pieces -------------------------------------------------------------
 def true_lens(cfg):
-    from harness import lens
     return lens.preset(cfg["lens"], (cfg["size"], cfg["size"]), cfg["fov"])
 
 
@@ -103,7 +113,6 @@ def _render_dirs():
 
 def render(cfg):
     """The cached fisheye render of the task's scene through its true lens."""
-    from scenes.render import render_fisheye
     return render_fisheye(cfg["scene"], true_lens(cfg), spp=cfg["spp"], seed=cfg["seed"],
                           cache_dir=_render_dirs())
 
@@ -121,7 +130,6 @@ def load_image(path):
 
 def _json_cache(kind, key: dict, produce):
     """Memoise ``produce()`` (JSON-able) on disk under the cache dir by ``key``."""
-    from .store import config_hash
 
     root = cache_dir()
     if not root:
@@ -164,14 +172,11 @@ def split_holdout(curves, frac, seed):
 
 def recover(cfg, solver, noise_px, lines="oracle", seed=0):
     """Calibrate the task's render with ``solver``; return (lens, diagnostics, fitted, held, curves)."""
-    from solvers import oracle
-    from solvers.registry import solve
 
     r = render(cfg)
     if lines == "oracle":
         curves = oracle.from_truth(r["truth.json"], sigma_px=noise_px, outlier_frac=cfg.get("outliers", 0.0), seed=seed)
     else:
-        from solvers.extract import extract_curves
         curves = extract_curves(load_image(r["image.png"]), seed=seed)
     fit, held = split_holdout(curves, cfg.get("holdout", 0.2), seed)
     res = solve(solver, curves=fit)
@@ -182,8 +187,6 @@ def recover(cfg, solver, noise_px, lines="oracle", seed=0):
 
 # -- calibration ---------------------------------------------------------------
 def task_calibration(cfg):
-    from harness.metrics import accuracy
-
     truth = true_lens(cfg)
     t0 = time.perf_counter()
     est, diag, fit, held, curves = recover(cfg, cfg["solver"], cfg["noise_px"], cfg["lines"], cfg["curve_seed"])
@@ -197,7 +200,7 @@ def task_calibration(cfg):
     ea = accuracy.angular_error(truth, est, align_rotation=True)
     fam = solver_family(cfg["solver"])
     floor = _json_cache("floor", {"lens": truth.to_dict(), "family": fam},
-                        lambda: {k: v for k, v in accuracy.approximation_floor(truth, fam).items() if k != "lens"})
+                        lambda: {k: v for k, v in accuracy.approximation_floor(truth, *best_member(truth, fam)).items() if k != "lens"})
     out.update({
         "centre_err_px": float(accuracy.centre_error_px(truth, est)),
         "mean_arcmin": e["mean"], "p95_arcmin": e["p95"], "max_arcmin": e["max"], "coverage": e["coverage"],
@@ -213,8 +216,6 @@ def task_calibration(cfg):
 
 # -- circle --------------------------------------------------------------------
 def task_circle(cfg):
-    from solvers import circle
-
     truth = true_lens(cfg)
     r = render(cfg)
     img = load_image(r["image.png"])
@@ -244,8 +245,6 @@ def _curves_artifact(cfg, img, circle_est):
     """The scene with its automatically extracted curves drawn, one colour per family."""
     import cv2
 
-    from solvers.extract import draw_curves, extract_curves
-
     p = artifact_path("curves", f"{cfg['scene']}_{cfg['lens']}_{cfg['size']}.png")
     if p is None:
         return []
@@ -264,9 +263,6 @@ def _rac_from_render(r, img, cfg):
     """RAC centre from every board of a checker render, with *measured* corners:
     ``cv2.cornerSubPix`` started 1.5 px (uniform, seeded) off each true corner."""
     import cv2
-
-    from solvers.circle import to_grey
-    from solvers.rac import rac_centre
 
     with open(r["truth.json"]) as fh:
         tj = json.load(fh)
@@ -292,11 +288,6 @@ def _rac_from_render(r, img, cfg):
 
 # -- correction ----------------------------------------------------------------
 def task_correction(cfg):
-    from harness.metrics.sweep import SweepCase, run_scale_sweep
-    from scenes.render import render_sequence, render_view
-
-    from .. import lens as _lens
-
     truth = true_lens(cfg)
     r = render(cfg)
     image = load_image(r["image.png"])
@@ -374,8 +365,6 @@ def _frame_paths(seq, which):
 def _seq_dir(cfg, view):
     """Where a sequence's frames are laid out (under the cache, or a temporary folder)."""
     import tempfile
-
-    from .store import config_hash
 
     key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov", "frames", "motion_px")}
     key["view"] = None if view is None else view.to_dict()

@@ -1,0 +1,32 @@
+"""The lens-model zoo: one interface, exact and vectorised (float64 numpy).
+
+>>> from core import lens
+>>> m = lens.from_dict({"model": "equidistant", "image_size": [640, 640],
+...                     "principal_point": [319.5, 319.5], "fov_deg": 185.0,
+...                     "params": {"f": 200.0}})
+>>> px, ok = m.project([[0.0, 0.0, 1.0]])
+>>> px.tolist(), ok.tolist()
+([[319.5, 319.5]], [True])
+
+Models (``lens.MODELS``): equidistant, equisolid, stereographic,
+orthographic, kannala_brandt, paper_poly, ucm, double_sphere, ocamcalib.
+Each declares ``param_names`` and ``param_doc`` beside its formulas.
+"""
+from __future__ import annotations
+
+from core.lens.base import LensModel, LensSpecError, NumpyOps, RadialLens
+from core.lens.classical import Equidistant, Equisolid, Orthographic, Stereographic
+from core.lens.io import from_dict, load, load_ocamcalib, load_opencv_fisheye, save, save_opencv_fisheye
+from core.lens.kannala_brandt import KannalaBrandt
+from core.lens.ocamcalib import OCamCalib
+from core.lens.paper import PaperPoly, c5_from
+from core.lens.presets import preset, preset_names
+from core.lens.registry import MODELS, get_model, model_names
+from core.lens.ucm import DoubleSphere, UnifiedCamera
+
+__all__ = [
+    "LensModel", "RadialLens", "LensSpecError", "NumpyOps", "MODELS", "get_model", "model_names",
+    "Equidistant", "Equisolid", "Stereographic", "Orthographic", "KannalaBrandt", "PaperPoly",
+    "UnifiedCamera", "DoubleSphere", "OCamCalib", "c5_from",
+    "preset", "preset_names", "from_dict", "load", "save", "load_ocamcalib", "load_opencv_fisheye", "save_opencv_fisheye",
+]

@@ -1,0 +1,38 @@
+"""Correction: fisheye image + lens model -> perspective / panorama views at any scale.
+
+>>> from core import lens
+>>> from correction import view_at_scale, correct
+>>> m = lens.preset("equisolid", image_size=(512, 512))
+>>> v = view_at_scale(m, "perspective", 1.0, fov_deg=100)       # doctest: +SKIP
+>>> out, valid = correct(img, m, v, method="mipmap")             # doctest: +SKIP
+
+* :mod:`.maps` — :func:`build_map` (float32 remap tables + validity, cached
+  per (lens, view)), :func:`magnification` (where the **output scale** is
+  defined), :func:`view_at_scale`, :func:`make_view`.
+* :mod:`.methods` — :data:`METHODS` and :func:`correct`: cv2.remap's four
+  interpolators with float32 maps and with fixed-point maps (``*_fixed``),
+  the antialiased ``mipmap`` whose footprint follows the map's Jacobian, and
+  the brute-force ``supersample`` reference.
+* :mod:`.synthetic` — exact fisheye images and reference views of procedural
+  radiance over ray directions (for tests without a renderer).
+* :mod:`.cli` — ``python -m harness correct``.
+"""
+from correction.maps import (
+           INVALID,
+           VIEW_KINDS,
+           Map,
+           build_map,
+           centre_magnification,
+           clear_cache,
+           magnification,
+           make_view,
+           natural_aspect,
+           source_positions,
+           view_at_scale,
+)
+from correction.methods import ANTIALIASED, METHODS, apply_map, correct, fixed_maps, footprint, mip_plan, prepare_image
+
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "magnification", "centre_magnification",
+           "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache",
+           "METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "footprint",
+           "mip_plan"]

@@ -1,0 +1,294 @@
+"""``python -m harness calibrate IMAGE --out DIR``: recover the lens of one fisheye image.
+
+Steps: read the image; find the image circle (``--circle``); get the line
+curves (``--lines auto``: automatic extraction with family grouping, or the
+truth curves of a render's ``truth.json``); check that they can constrain a
+lens; run the solver (``--solver``, default the best well-posed one,
+``paper+manhattan``; ``paper`` is the paper's exact method); optionally
+re-split the curves with the fitted lens and fit again (``--refine``); write
+
+* ``DIR/model.json``: the recovered lens (the lens-file schema),
+* ``DIR/lines.png``: the curves over the image, one colour per family,
+* ``DIR/curves.json``: the curves used (``solvers.curves.CurveSet``),
+* ``DIR/diagnostics.json``: circle, extraction and solver diagnostics, timings,
+* ``DIR/corrected_perspective.png`` / ``DIR/corrected_equirect.png`` (unless
+  ``--no-correct``): the image corrected with the recovered lens.
+
+Degenerate input is one line on stderr and exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+
+import numpy as np
+
+from core import lens as L
+from core.errors import UsageError
+from correction import correct, view_at_scale
+from solvers import registry
+from solvers.circle import circle_robust, circle_tangent
+from solvers.curves import CurveSet
+from solvers.extract import draw_curves, extract_curves, refine_with_lens
+from solvers.oracle import from_truth
+
+DEFAULT_SOLVER = "paper+manhattan"
+
+EPILOG = """examples:
+  python -m harness calibrate render/image.png --out out/cal
+  python -m harness calibrate render/image.png --solver paper --out out/cal_paper
+  python -m harness calibrate render/image.png --lines render/truth.json --out out/cal_truth
+  python -m harness calibrate photo.jpg --circle 512,384,600 --solver equidistant --out out/photo
+
+exit codes: 0 ok; 2 bad or degenerate input (unreadable image, no image circle, fewer than
+three usable curves, all curves through the centre, too few families for the solver)."""
+
+
+def register(sub):
+    p = sub.add_parser("calibrate", help="recover the lens of a fisheye image from its straight lines",
+                       description="Find the image circle, extract the images of straight lines "
+                                   "(or read them from a render's truth.json), group them into "
+                                   "parallel families and fit a lens; write model.json, lines.png, "
+                                   "curves.json, diagnostics.json and corrected images.",
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("image", help="fisheye image (PNG 8/16-bit, JPEG, EXR, ...), rendered or real")
+    p.add_argument("--out", required=True, help="output folder (created)")
+    p.add_argument("--solver", default=DEFAULT_SOLVER,
+                   help=f"solver name (default {DEFAULT_SOLVER}, the best well-posed one; 'paper' is "
+                        "the paper's exact method; see solvers.registry)")
+    p.add_argument("--lines", default="auto",
+                   help="'auto' (extract from the image, default) or a render's truth.json (or its folder)")
+    p.add_argument("--circle", default="auto",
+                   help="image circle: 'auto' (robust rim fit, default), 'tangent' (the paper's "
+                        "tangent method) or CX,CY,R in pixels")
+    p.add_argument("--mode", default="auto", choices=("auto", "ridge", "edge"),
+                   help="extraction: thin-line centres (ridge), step edges (edge) or chosen (auto)")
+    p.add_argument("--fov", type=float, default=185.0,
+                   help="nominal field of view of the initial lens guess, for the extraction and the "
+                        "solver's start (deg, default 185)")
+    p.add_argument("--min-length", type=float, default=None,
+                   help="drop extracted curves shorter than this (px; default max(20, 0.05 R))")
+    p.add_argument("--max-points-per-curve", type=int, default=200,
+                   help="thin each curve to at most this many points for the fit (default 200; 0: all)")
+    p.add_argument("--refine", action="store_true",
+                   help="after the fit, re-split/merge/group the curves with the fitted lens and fit again")
+    p.add_argument("--no-correct", action="store_true", help="do not write corrected images")
+    p.add_argument("--seed", type=int, default=0, help="seed of the RANSAC steps (default 0)")
+    p.set_defaults(func=run)
+
+
+# -- steps ---------------------------------------------------------------------------------------
+
+
+def read_image(path):
+    """The image as an array (any depth, BGR); UsageError when it cannot be read."""
+    import cv2
+
+    if not os.path.isfile(path):
+        raise UsageError(f"cannot read image {path}: no such file")
+    if path.lower().endswith(".exr"):
+        os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None or img.size == 0:
+        raise UsageError(f"cannot read image {path}: not an image OpenCV can decode")
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[..., :3]
+    if img.dtype.kind == "f":
+        img = np.clip(np.nan_to_num(img), 0, 1)
+    return img
+
+
+def parse_circle(text):
+    """'auto' | 'tangent' | 'CX,CY,R' -> the method name or a (cx, cy, R) tuple."""
+    if text in ("auto", "tangent"):
+        return text
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals) or vals[2] <= 0:
+        raise UsageError(f"--circle must be auto, tangent or CX,CY,R with R > 0, got {text!r}")
+    return vals
+
+
+def find_circle(img, spec, seed=0):
+    """Image circle by the chosen method; returns ((cx, cy, R), method)."""
+
+    if isinstance(spec, tuple):
+        return spec, "given"
+    if spec == "tangent":
+        return circle_tangent(img), "tangent"
+    try:
+        return circle_robust(img, seed=seed), "robust"
+    except UsageError as e:
+        raise UsageError(f"{e}; pass --circle CX,CY,R for a full-frame image") from None
+
+
+def usable_summary(curves, centre, radial_tol_px=0.5, min_points=5):
+    """Counts of usable and non-radial curves (a radial line's image passes through the centre)."""
+    n_use, n_off = 0, 0
+    for c in curves.curves:
+        if len(c) < min_points or not np.all(np.isfinite(c)):
+            continue
+        n_use += 1
+        q = c - np.asarray(centre, float)
+        if np.linalg.svd(q / math.sqrt(len(q)), compute_uv=False)[-1] >= radial_tol_px:
+            n_off += 1
+    return n_use, n_off
+
+
+def check_degenerate(curves, solver, circle):
+    """One clear UsageError for input that no fit can use."""
+    n_use, n_off = usable_summary(curves, circle[:2])
+    if n_use < 3:
+        raise UsageError(f"fewer than three usable curves ({n_use} found); nothing to fit")
+    if n_off == 0:
+        raise UsageError("all curves pass through the image centre (radial lines carry no lens information)")
+    if "manhattan" in solver:
+        fam = curves.families[curves.families >= 0]
+        counts = np.bincount(fam) if fam.size else np.zeros(0, int)
+        k = int(np.count_nonzero(counts >= 2))
+        if k < 3:
+            raise UsageError(f"solver {solver} needs three parallel-line families with >= 2 curves each, "
+                             f"found {k}; try --solver paper")
+
+
+def _solve(name, curves, max_pts, fov_deg=None):
+    opts = {} if fov_deg is None else {"nominal_fov_deg": float(fov_deg)}
+    if max_pts and max_pts > 0:
+        opts["max_points_per_curve"] = int(max_pts)
+    return registry.solve(name, curves=curves, **opts)
+
+
+def _check_fit(res, solver, fov_deg):
+    """UsageError for no lens, or a collapsed one (the whole image mapped to a tiny cone, where
+    every curve fits a great circle trivially)."""
+    if res.lens is None:
+        raise UsageError(f"solver {solver} found no valid lens: {res.diagnostics.get('reason', 'no reason given')}")
+    if res.lens.fov_deg < 0.25 * fov_deg:
+        raise UsageError(f"solver {solver} collapsed to a degenerate lens (FOV {res.lens.fov_deg:.3g} deg at the "
+                         f"image circle); try another --fov or --solver")
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, (str, int, bool)) or x is None:
+        return x
+    return str(x)
+
+
+def write_corrected(img, lens_model, out):
+    """Perspective (100 deg) and equirectangular (the lens FOV, at most 360 x 180 deg) corrections at scale 1."""
+    import cv2
+
+    written = {}
+    views = {"perspective": dict(fov_deg=100.0),
+             "equirect": dict(fov_deg=min(360.0, lens_model.fov_deg), vfov_deg=min(180.0, lens_model.fov_deg))}
+    src = img if img.dtype == np.uint8 else (np.clip(img.astype(np.float64) / np.iinfo(img.dtype).max, 0, 1) * 255
+                                             if img.dtype.kind in "ui" else np.clip(img * 255, 0, 255)).astype(np.uint8)
+    for kind, kw in views.items():
+        v = view_at_scale(lens_model, kind, 1.0, **kw)
+        o, _ = correct(src, lens_model, v, method="bilinear")
+        path = os.path.join(out, f"corrected_{kind}.png")
+        cv2.imwrite(path, np.asarray(o))
+        written[kind] = {"path": os.path.basename(path), "size": [int(v.width), int(v.height)]}
+    return written
+
+
+def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
+              fov_deg=185.0, min_length_px=None, max_points_per_curve=200, refine=False, correct=True,
+              seed=0) -> dict:
+    """The whole command as a function; returns the diagnostics dict (also written to ``out``)."""
+    import cv2
+
+    t = {}
+    t0 = time.perf_counter()
+    img = read_image(image_path)
+    h, w = img.shape[:2]
+    t["read_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    spec = parse_circle(circle)
+    if lines == "auto":
+        circ, circ_method = find_circle(img, spec, seed)
+    else:
+        circ, circ_method = None, None
+    t["circle_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    if lines == "auto":
+        curves = extract_curves(img, circ, min_length_px=min_length_px, seed=seed, mode=mode, fov_deg=fov_deg)
+    else:
+        curves = from_truth(lines)
+        if tuple(curves.image_size) != (w, h):
+            raise UsageError(f"--lines {lines} is for a {curves.image_size[0]}x{curves.image_size[1]} image, "
+                             f"the image is {w}x{h}")
+        if isinstance(spec, tuple) or spec == "tangent" or curves.circle is None:
+            circ, circ_method = find_circle(img, spec, seed)
+            curves.circle = tuple(circ)
+        else:
+            circ, circ_method = curves.circle, "truth"
+    t["lines_s"] = time.perf_counter() - t0
+
+    check_degenerate(curves, solver, circ)
+    t0 = time.perf_counter()
+    res = _solve(solver, curves, max_points_per_curve, fov_deg)
+    t["solve_s"] = time.perf_counter() - t0
+    _check_fit(res, solver, fov_deg)
+    first = None
+    if refine and lines == "auto":
+        t0 = time.perf_counter()
+        first = res.diagnostics
+        curves = refine_with_lens(curves, res.lens, seed=seed)
+        check_degenerate(curves, solver, circ)
+        res = _solve(solver, curves, max_points_per_curve, fov_deg)
+        t["refine_s"] = time.perf_counter() - t0
+        _check_fit(res, solver, fov_deg)
+
+    os.makedirs(out, exist_ok=True)
+    L.save(res.lens, os.path.join(out, "model.json"))
+    cv2.imwrite(os.path.join(out, "lines.png"), draw_curves(img, curves))
+    CurveSet.save(curves, os.path.join(out, "curves.json"))
+    fam = curves.families
+    diag = {"image": os.path.abspath(image_path), "image_size": [w, h], "solver": solver,
+            "circle": {"method": circ_method, "cx": circ[0], "cy": circ[1], "R": circ[2]},
+            "lines": {"source": lines, "n_curves": len(curves), "n_points": curves.n_points,
+                      "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
+                      "meta": {k: v for k, v in curves.meta.items() if k not in ("lens_guess",)}},
+            "fit": res.diagnostics, "first_fit": first, "lens": res.lens.to_dict()}
+    if correct:
+        t0 = time.perf_counter()
+        try:
+            diag["corrected"] = write_corrected(img, res.lens, out)
+        except (UsageError, ImportError, ValueError) as e:
+            diag["corrected"] = {"error": str(e)}
+        t["correct_s"] = time.perf_counter() - t0
+    diag["timings"] = t
+    with open(os.path.join(out, "diagnostics.json"), "w") as fh:
+        json.dump(_jsonable(diag), fh, indent=1)
+    return diag
+
+
+def run(args) -> int:
+    d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
+                  fov_deg=args.fov, min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
+                  refine=args.refine, correct=not args.no_correct, seed=args.seed)
+    f = d["fit"]
+    rms = f.get("residual_rms_arcmin")
+    print(f"calibrate: {d['lines']['n_curves']} curves in {len(d['lines']['families']) - (1 if '-1' in d['lines']['families'] else 0)}"
+          f" families, circle ({d['circle']['method']}) {d['circle']['cx']:.2f},{d['circle']['cy']:.2f},"
+          f"{d['circle']['R']:.2f}; {d['solver']}: residual "
+          f"{'n/a' if rms is None else f'{rms:.3f}'} arcmin -> {os.path.join(args.out, 'model.json')}")
+    return 0

@@ -1,0 +1,176 @@
+"""``python -m harness run | report | check``."""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import time
+
+from core.errors import UsageError
+from harness.runner import executors
+from harness.runner.store import Store, config_hash
+from harness.runner.suite import expand, load_suite
+from reports import gate, tables
+from reports.report import summary_text, write_report, write_results
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BASELINE_DIR = os.path.join(ROOT, "reports", "baseline")
+
+
+def register(sub):
+    p = sub.add_parser(
+        "run", help="run a suite: render, recover, correct, measure, report",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run every task of a suite (scenes x ground-truth lenses x noise x solvers x views x "
+                    "scales x methods), store each result in OUT/results.sqlite as it finishes, then write "
+                    "OUT/report.md, OUT/index.html, OUT/results.csv and OUT/results.json and print a summary.\n"
+                    "A rerun skips finished tasks; a killed run resumes where it stopped.",
+        epilog="examples:\n  python -m harness run                       # the default suite into out/default\n"
+               "  python -m harness run --suite ci --jobs 2\n"
+               "  python -m harness run --suite my.toml --executor dask --scheduler tcp://host:8786")
+    p.add_argument("--suite", default="default", help="built-in suite name (default, ci) or a TOML path")
+    p.add_argument("--out", help="output directory (default: out/<suite name>)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--executor", default="local", choices=None, help="local (process pool, default) or dask")
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster on this machine)")
+    p.add_argument("--retry-failed", action="store_true", help="run failed tasks again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-figures", action="store_true", help="tables only (faster report)")
+    p.set_defaults(func=cmd_run)
+
+    r = sub.add_parser("report", help="regenerate the report of a run from its results store",
+                       description="Rebuild report.md, index.html, results.csv/json of DIR from DIR/results.sqlite; "
+                                   "--compare DIR2 adds the deltas DIR - DIR2 to every table.")
+    r.add_argument("dir")
+    r.add_argument("--compare", metavar="DIR2")
+    r.add_argument("--no-figures", action="store_true")
+    r.set_defaults(func=cmd_report)
+
+    c = sub.add_parser(
+        "check", help="CI accuracy-regression gate: run a suite, compare with the committed baseline",
+        description="Run the suite (default: ci) into --out, compare every tracked metric with the baseline "
+                    "(default reports/baseline/<suite>.json; each metric with its direction and tolerance), "
+                    "print the table, and exit 1 on any regression, missing metric or failed task. "
+                    "--update-baseline writes the current values as the new baseline instead.")
+    c.add_argument("--suite", default="ci")
+    c.add_argument("--baseline", help="baseline JSON (default reports/baseline/<suite>.json)")
+    c.add_argument("--update-baseline", action="store_true")
+    c.add_argument("--out", help="output directory (default out/check-<suite>)")
+    c.add_argument("--jobs", type=int, default=1)
+    c.add_argument("--no-progress", action="store_true")
+    c.set_defaults(func=cmd_check)
+
+
+def _prepare_out(path):
+    try:
+        os.makedirs(path, exist_ok=True)
+        probe = os.path.join(path, f".write-test-{os.getpid()}")
+        with open(probe, "w") as fh:
+            fh.write("x")
+        os.remove(probe)
+    except OSError as e:
+        raise UsageError(f"output directory {path} is not writable: {e.strerror}") from None
+
+
+def _run_suite(suite_arg, out, jobs, executor="local", scheduler=None, progress=True, retry_failed=False):
+    if jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {jobs}")
+    if executor not in ("local", "dask"):
+        raise UsageError(f"unknown executor {executor!r}; valid: local, dask")
+    suite = load_suite(suite_arg)
+    out = out or os.path.join("out", suite["name"])
+    _prepare_out(out)
+    os.environ["HARNESS_OUT_DIR"] = os.path.abspath(out)   # where tasks keep images for the report
+    cfgs = expand(suite)
+    if not cfgs:
+        raise UsageError(f"suite {suite['name']} has no tasks")
+    cache = os.environ.get("HARNESS_CACHE_DIR") or os.path.join(out, "cache")
+    for c in cfgs:
+        c["suite"] = suite["name"]
+    store = Store(out)
+    run_id = f"{time.time():.6f}"
+    store.log_run(run_id, suite["name"], sys.argv)
+    configs = {config_hash(c): c for c in cfgs}
+    new = store.add_tasks(suite["name"], list(configs.values()))
+    t0 = time.time()
+    print(f"suite {suite['name']}: {len(configs)} tasks ({new} new) -> {out}", file=sys.stderr)
+    counts = executors.run(store, configs, jobs=jobs, executor=executor, scheduler=scheduler,
+                           progress=progress, retry_failed=retry_failed, cache_dir=cache)
+    store.log_run(run_id, suite["name"], sys.argv, finished=time.time())
+    wall = time.time() - t0
+    recs = [r for r in store.records() if r["hash"] in configs]
+    store.close()
+    return suite, out, recs, counts, wall
+
+
+def cmd_run(args):
+    suite, out, recs, counts, wall = _run_suite(args.suite, args.out, args.jobs, args.executor, args.scheduler,
+                                                not args.no_progress, args.retry_failed)
+    paths = write_report(recs, out, figures=not args.no_figures, title=f"Suite {suite['name']}")
+    print(summary_text(recs))
+    print(f"\nran {counts['ok'] + counts['failed']} tasks in {wall:.1f} s ({counts['skipped']} already done, "
+          f"{counts['elsewhere']} taken by another run); report: {paths['md']}, {paths['html']}")
+    failed = sum(r["status"] == "failed" for r in recs)
+    if failed:
+        print(f"{failed} task(s) failed (see the Failures table)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_report(args):
+    def load(d):
+        if not os.path.isfile(os.path.join(d, Store.FILENAME)):
+            raise UsageError(f"{d}: no {Store.FILENAME} (not a run directory)")
+        s = Store(d)
+        try:
+            return s.records()
+        finally:
+            s.close()
+
+    recs = load(args.dir)
+    other = load(args.compare) if args.compare else None
+    paths = write_report(recs, args.dir, figures=not args.no_figures, compare=other,
+                         compare_label=args.compare)
+    print(summary_text(recs))
+    print(f"\nreport: {paths['md']}, {paths['html']}")
+    return 0
+
+
+def cmd_check(args):
+    baseline_path = args.baseline or os.path.join(BASELINE_DIR, f"{os.path.basename(args.suite).removesuffix('.toml')}.json")
+    if not args.update_baseline and not os.path.isfile(baseline_path):
+        raise UsageError(f"no baseline at {baseline_path}; create one with --update-baseline")
+    out = args.out or os.path.join("out", f"check-{os.path.basename(args.suite).removesuffix('.toml')}")
+    # the gate measures the code as it is now: a fresh store and task caches every time;
+    # only renders (keyed by everything that determines the image) are reused
+    _prepare_out(out)
+    for name in os.listdir(out):
+        p = os.path.join(out, name)
+        if name != "render-cache":
+            shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
+    os.environ.setdefault("HARNESS_RENDER_CACHE", os.path.join(out, "render-cache"))
+    suite, out, recs, counts, wall = _run_suite(args.suite, out, args.jobs, progress=not args.no_progress)
+    write_results(recs, out)
+    if args.update_baseline:
+        failed = [r for r in recs if r["status"] == "failed"]
+        if failed:
+            raise UsageError(f"{len(failed)} task(s) failed; not writing a baseline ({failed[0].get('error')})")
+        b = gate.make_baseline(recs, suite["name"])
+        gate.save_baseline(b, baseline_path)
+        print(f"wrote {len(b['metrics'])} tracked metrics to {baseline_path}")
+        return 0
+    try:
+        baseline = gate.load_baseline(baseline_path)
+    except (OSError, ValueError) as e:
+        raise UsageError(f"{baseline_path}: cannot read baseline: {e}") from None
+    rows = gate.compare(recs, baseline)
+    bad = [r for r in rows if r["status"] not in ("ok", "improved")]
+    cols = ["kind", "what", "metric", "direction", "baseline", "current", "allowed", "status"]
+    print(tables.text(bad if bad else rows, cols))
+    print(f"\ngate: {len(rows) - len(bad)}/{len(rows)} tracked metrics within tolerance "
+          f"({sum(r['status'] == 'improved' for r in rows)} improved); suite ran in {wall:.1f} s")
+    if bad:
+        print(f"REGRESSION: {len(bad)} metric(s) regressed, missing or failed", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,62 @@
+"""The approximation floor: the best member of a lens family fitted to a true lens.
+
+No lines are involved: the family is fitted directly to the true lens's rays
+on a grid inside its image circle, so no solver of that family can do better
+than this member.  :func:`metrics.accuracy.approximation_floor` scores it.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from core.geometry import disc_grid, field_angle
+from solvers.fit import FAMILIES, build_lens, raw_model, raw_rays
+
+
+def best_member(true_lens, family, n=64, refine_centre=True):
+    """The member of ``family`` nearest to ``true_lens``: ``(lens or None, reason)``.
+
+    Least squares on the angle between the true ray and the model's ray over
+    a grid inside the true image circle (centre free unless
+    ``refine_centre=False``), started from the family's equidistant-like
+    start at the true field of view.
+
+    Parameters
+    ----------
+    true_lens : LensModel
+    family : str
+        A fit family (``solvers.fit.FAMILIES``: a zoo model name).
+    n : int
+        Grid across the diameter used for the fit.
+    """
+    fam = FAMILIES[family]
+    cx, cy, R = true_lens.image_circle()
+    px = disc_grid(true_lens, n)
+    a, ok = true_lens.unproject(px)
+    px, a = px[ok], a[ok]
+    x0 = np.asarray(fam.init(R, true_lens.theta_max), float)
+    nm = len(x0)
+    x0 = np.concatenate([x0, np.zeros(2 if refine_centre else 0)])
+
+    def model_of(x):
+        pp = (cx + R * x[nm], cy + R * x[nm + 1]) if refine_centre else (cx, cy)
+        return raw_model(fam.model, true_lens.image_size, pp, fam.decode(x[:nm], R))
+
+    def fun(x):
+        b, _ = raw_rays(model_of(x), px[:, 0], px[:, 1])
+        return (b - a).ravel()  # chordal distance = angle to first order
+
+    bounds = (-np.inf, np.inf)
+    if fam.lower is not None:
+        k = len(x0) - nm
+        bounds = (np.concatenate([fam.lower, [-np.inf] * k]), np.concatenate([fam.upper, [np.inf] * k]))
+        x0 = np.clip(x0, bounds[0] + np.where(np.isfinite(bounds[0]), 1e-9, 0), bounds[1])
+    sol = least_squares(fun, x0, method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
+                        bounds=bounds, max_nfev=2000)
+    m = model_of(sol.x)
+    ru = cx + R * np.cos(np.linspace(0, 2 * np.pi, 360, endpoint=False))
+    rv = cy + R * np.sin(np.linspace(0, 2 * np.pi, 360, endpoint=False))
+    rr, rok = raw_rays(m, ru, rv)
+    tmax = float(np.max(field_angle(rr[rok]))) if np.any(rok) else true_lens.theta_max
+    est, reason = build_lens(fam.model, true_lens.image_size, m.principal_point, fam.decode(sol.x[:nm], R), tmax)
+    return est, reason
