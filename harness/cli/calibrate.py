@@ -24,18 +24,17 @@ import math
 import os
 import time
 
+import cv2
 import numpy as np
 
 from core import lens as L
 from core.errors import UsageError
 from correction import correct, view_at_scale
-from solvers import registry
-from solvers.circle import circle_robust, circle_tangent
+from solvers import pipeline
 from solvers.curves import CurveSet
-from solvers.extract import draw_curves, extract_curves, refine_with_lens
+from solvers.extract import draw_curves
 from solvers.oracle import from_truth
-
-DEFAULT_SOLVER = "paper+manhattan"
+from solvers.pipeline import DEFAULT_SOLVER
 
 EPILOG = """examples:
   python -m harness calibrate render/image.png --out out/cal
@@ -85,8 +84,6 @@ def register(sub):
 
 def read_image(path):
     """The image as an array (any depth, BGR); UsageError when it cannot be read."""
-    import cv2
-
     if not os.path.isfile(path):
         raise UsageError(f"cannot read image {path}: no such file")
     if path.lower().endswith(".exr"):
@@ -99,78 +96,6 @@ def read_image(path):
     if img.dtype.kind == "f":
         img = np.clip(np.nan_to_num(img), 0, 1)
     return img
-
-
-def parse_circle(text):
-    """'auto' | 'tangent' | 'CX,CY,R' -> the method name or a (cx, cy, R) tuple."""
-    if text in ("auto", "tangent"):
-        return text
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != 3 or not all(math.isfinite(v) for v in vals) or vals[2] <= 0:
-        raise UsageError(f"--circle must be auto, tangent or CX,CY,R with R > 0, got {text!r}")
-    return vals
-
-
-def find_circle(img, spec, seed=0):
-    """Image circle by the chosen method; returns ((cx, cy, R), method)."""
-
-    if isinstance(spec, tuple):
-        return spec, "given"
-    if spec == "tangent":
-        return circle_tangent(img), "tangent"
-    try:
-        return circle_robust(img, seed=seed), "robust"
-    except UsageError as e:
-        raise UsageError(f"{e}; pass --circle CX,CY,R for a full-frame image") from None
-
-
-def usable_summary(curves, centre, radial_tol_px=0.5, min_points=5):
-    """Counts of usable and non-radial curves (a radial line's image passes through the centre)."""
-    n_use, n_off = 0, 0
-    for c in curves.curves:
-        if len(c) < min_points or not np.all(np.isfinite(c)):
-            continue
-        n_use += 1
-        q = c - np.asarray(centre, float)
-        if np.linalg.svd(q / math.sqrt(len(q)), compute_uv=False)[-1] >= radial_tol_px:
-            n_off += 1
-    return n_use, n_off
-
-
-def check_degenerate(curves, solver, circle):
-    """One clear UsageError for input that no fit can use."""
-    n_use, n_off = usable_summary(curves, circle[:2])
-    if n_use < 3:
-        raise UsageError(f"fewer than three usable curves ({n_use} found); nothing to fit")
-    if n_off == 0:
-        raise UsageError("all curves pass through the image centre (radial lines carry no lens information)")
-    if "manhattan" in solver:
-        fam = curves.families[curves.families >= 0]
-        counts = np.bincount(fam) if fam.size else np.zeros(0, int)
-        k = int(np.count_nonzero(counts >= 2))
-        if k < 3:
-            raise UsageError(f"solver {solver} needs three parallel-line families with >= 2 curves each, "
-                             f"found {k}; try --solver paper")
-
-
-def _solve(name, curves, max_pts, fov_deg=None):
-    opts = {} if fov_deg is None else {"nominal_fov_deg": float(fov_deg)}
-    if max_pts and max_pts > 0:
-        opts["max_points_per_curve"] = int(max_pts)
-    return registry.solve(name, curves=curves, **opts)
-
-
-def _check_fit(res, solver, fov_deg):
-    """UsageError for no lens, or a collapsed one (the whole image mapped to a tiny cone, where
-    every curve fits a great circle trivially)."""
-    if res.lens is None:
-        raise UsageError(f"solver {solver} found no valid lens: {res.diagnostics.get('reason', 'no reason given')}")
-    if res.lens.fov_deg < 0.25 * fov_deg:
-        raise UsageError(f"solver {solver} collapsed to a degenerate lens (FOV {res.lens.fov_deg:.3g} deg at the "
-                         f"image circle); try another --fov or --solver")
 
 
 def _jsonable(x):
@@ -210,68 +135,40 @@ def write_corrected(img, lens_model, out):
 def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=185.0, min_length_px=None, max_points_per_curve=200, refine=False, correct=True,
               seed=0) -> dict:
-    """The whole command as a function; returns the diagnostics dict (also written to ``out``)."""
-    import cv2
+    """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
 
-    t = {}
+    Returns the diagnostics dict (also written to ``out``)."""
     t0 = time.perf_counter()
     img = read_image(image_path)
     h, w = img.shape[:2]
-    t["read_s"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    spec = parse_circle(circle)
-    if lines == "auto":
-        circ, circ_method = find_circle(img, spec, seed)
-    else:
-        circ, circ_method = None, None
-    t["circle_s"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    if lines == "auto":
-        curves = extract_curves(img, circ, min_length_px=min_length_px, seed=seed, mode=mode, fov_deg=fov_deg)
-    else:
+    read_s = time.perf_counter() - t0
+    curves = None
+    if lines != "auto":
         curves = from_truth(lines)
         if tuple(curves.image_size) != (w, h):
             raise UsageError(f"--lines {lines} is for a {curves.image_size[0]}x{curves.image_size[1]} image, "
                              f"the image is {w}x{h}")
-        if isinstance(spec, tuple) or spec == "tangent" or curves.circle is None:
-            circ, circ_method = find_circle(img, spec, seed)
-            curves.circle = tuple(circ)
-        else:
-            circ, circ_method = curves.circle, "truth"
-    t["lines_s"] = time.perf_counter() - t0
-
-    check_degenerate(curves, solver, circ)
-    t0 = time.perf_counter()
-    res = _solve(solver, curves, max_points_per_curve, fov_deg)
-    t["solve_s"] = time.perf_counter() - t0
-    _check_fit(res, solver, fov_deg)
-    first = None
-    if refine and lines == "auto":
-        t0 = time.perf_counter()
-        first = res.diagnostics
-        curves = refine_with_lens(curves, res.lens, seed=seed)
-        check_degenerate(curves, solver, circ)
-        res = _solve(solver, curves, max_points_per_curve, fov_deg)
-        t["refine_s"] = time.perf_counter() - t0
-        _check_fit(res, solver, fov_deg)
+    cal = pipeline.calibrate(img, curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
+                             min_length_px=min_length_px, max_points_per_curve=max_points_per_curve,
+                             refine=refine, seed=seed)
+    t = {"read_s": read_s, **cal.timings}
+    curves, circ = cal.curves, cal.circle
 
     os.makedirs(out, exist_ok=True)
-    L.save(res.lens, os.path.join(out, "model.json"))
+    L.save(cal.lens, os.path.join(out, "model.json"))
     cv2.imwrite(os.path.join(out, "lines.png"), draw_curves(img, curves))
     CurveSet.save(curves, os.path.join(out, "curves.json"))
     fam = curves.families
     diag = {"image": os.path.abspath(image_path), "image_size": [w, h], "solver": solver,
-            "circle": {"method": circ_method, "cx": circ[0], "cy": circ[1], "R": circ[2]},
+            "circle": {"method": cal.circle_method, "cx": circ[0], "cy": circ[1], "R": circ[2]},
             "lines": {"source": lines, "n_curves": len(curves), "n_points": curves.n_points,
                       "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
                       "meta": {k: v for k, v in curves.meta.items() if k not in ("lens_guess",)}},
-            "fit": res.diagnostics, "first_fit": first, "lens": res.lens.to_dict()}
+            "fit": cal.diagnostics, "first_fit": cal.first_fit, "lens": cal.lens.to_dict()}
     if correct:
         t0 = time.perf_counter()
         try:
-            diag["corrected"] = write_corrected(img, res.lens, out)
+            diag["corrected"] = write_corrected(img, cal.lens, out)
         except (UsageError, ImportError, ValueError) as e:
             diag["corrected"] = {"error": str(e)}
         t["correct_s"] = time.perf_counter() - t0
