@@ -12,18 +12,13 @@ not contain the true lens pays its approximation floor.
 from __future__ import annotations
 
 from core.errors import UsageError
+from core.lens import MODELS
 from solvers.fit import FitResult, fit_curves
 
-#: baseline families (zoo model names) and one line on each
-BASELINES = {
-    "equidistant": "r = f theta (f + centre)",
-    "equisolid": "r = 2 f sin(theta/2) (f + centre)",
-    "stereographic": "r = 2 f tan(theta/2) (f + centre)",
-    "orthographic": "r = f sin(theta) (f + centre; at most 180 deg, rays beyond r = f clamp to 90 deg)",
-    "kannala_brandt": "theta_d = theta (1 + k1 theta^2 + .. + k4 theta^8) (fx fy k1..k4 + centre)",
-    "ucm": "Mei's unified camera model (fx fy xi + centre)",
-    "double_sphere": "Usenko et al.'s double sphere (fx fy xi alpha + centre)",
-}
+
+def baseline_models() -> dict[str, str]:
+    """The baseline families: every zoo model that declares a ``baseline`` line, name -> that line."""
+    return {name: cls.baseline for name, cls in MODELS.items() if cls.baseline}
 
 
 def fit_baseline(curves, model, manhattan=False, refine_centre=True, **options) -> FitResult:
@@ -33,7 +28,7 @@ def fit_baseline(curves, model, manhattan=False, refine_centre=True, **options) 
     ----------
     curves : CurveSet
     model : str
-        A key of :data:`BASELINES`.
+        A baseline family (:func:`baseline_models`).
     manhattan : bool
         Add the orthogonality of the vanishing directions (see
         :func:`solvers.fit.fit_curves`).
@@ -46,6 +41,7 @@ def fit_baseline(curves, model, manhattan=False, refine_centre=True, **options) 
     -------
     FitResult
     """
-    if model not in BASELINES:
-        raise UsageError(f"unknown baseline {model!r}; valid: {', '.join(BASELINES)}")
+    names = baseline_models()
+    if model not in names:
+        raise UsageError(f"unknown baseline {model!r}; valid: {', '.join(names)}")
     return fit_curves(curves, model, manhattan=manhattan, refine_centre=refine_centre, **options)

@@ -1,8 +1,9 @@
 """Fitting a lens model to the images of straight lines (the great-circle fit).
 
 One fitter serves the paper's solver, its well-posed extension and the
-parametric baselines: a *family* (:class:`Family`) says how a dimensionless
-parameter vector maps to a zoo lens; :func:`fit_curves` minimises, with
+parametric baselines: a *family* is a zoo model class, which declares how a
+dimensionless parameter vector maps to a lens (``to_vector``/``from_vector``
+scaled by the circle radius, ``vector_bounds``, the start ``initial``); :func:`fit_curves` minimises, with
 ``scipy.optimize.least_squares``,
 
 * the paper's objective: every point's spherical distance to its curve's
@@ -25,18 +26,25 @@ the parametric baselines turn it on, as "f + centre"), and a robust loss for
 outlier curves (``robust``: per-curve Cauchy weights by iteratively
 reweighted least squares on each curve's RMS residual).
 
-Internally the paper's ``r`` is divided by the circle radius R and ``phi`` by
-2 pi (``theta = sum kt_i (r/R)^i``, ``phi'/2pi = sum ct_i (phi/2pi)^i`` with
-``sum ct_i = 1``, which is eq. 11); the parameters are also reported in the
-paper's units (``k_i = kt_i / R^i`` rad/px^i, ``c_i = ct_i (2 pi)^(1-i)``).
+In the paper's vector form ``r`` is divided by the circle radius R and ``phi``
+by 2 pi (``theta = sum kt_i (r/R)^i``, ``phi'/2pi = sum ct_i (phi/2pi)^i``
+with ``sum ct_i = 1``, which is eq. 11); the parameters are also reported in
+the paper's units (``k_i = kt_i / R^i`` rad/px^i, ``c_i = ct_i (2 pi)^(1-i)``).
+
+The residuals are those of unprojected rays (each point's ray by the model's
+own formula, :meth:`LensModel.rays`); their Jacobian is by finite
+differences (``least_squares``' 2-point scheme): the poles, the Manhattan
+rotation and the rim pin all depend on the rays, so an analytic Jacobian
+needs, beyond the models' ``unproject_jacobian`` (d ray / d params by
+implicit differentiation of ``project``), the derivative of each curve's
+pole (an eigenvector of its scatter) and of the constrained poles; that
+chain is not written yet.
 """
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
-
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
@@ -56,7 +64,7 @@ from core.geometry import (
     smallest_eigvec,
     vanishing_directions,
 )
-from core.lens import MODELS, LensSpecError, NumpyOps
+from core.lens import MODELS, LensSpecError
 from solvers.objective import Packed
 
 TWO_PI = 2.0 * math.pi
@@ -66,115 +74,30 @@ CENTRE_BOUND = 0.25
 
 # -- families ----------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Family:
-    """How a dimensionless vector ``x`` maps to the parameters of a zoo model.
+def family_class(family):
+    """The zoo class of a fit family (any registered model name); UsageError otherwise.
 
-    Attributes
-    ----------
-    model : str
-        Zoo model name (``core.lens.MODELS``).
-    init : callable(R, theta_nom) -> x0
-        Start vector from the circle radius and a nominal half field of view.
-    decode : callable(x, R) -> dict
-        Model parameters (model units) from the vector.
-    lower, upper : callable(n) -> bounds, or None
+    The class declares everything the fit needs: its vector form
+    (``to_vector``/``from_vector``, scaled by the circle radius R, and
+    ``vector_bounds``) and its start (``initial``).
     """
-
-    model: str
-    init: Callable
-    decode: Callable
-    lower: tuple | None = None
-    upper: tuple | None = None
+    if family not in MODELS:
+        raise UsageError(f"unknown lens family {family!r}; valid: {', '.join(MODELS)}")
+    return MODELS[family]
 
 
-def _classical_init(model):
-    def init(R, t):
-        if model == "equidistant":
-            f = R / t
-        elif model == "equisolid":
-            f = R / (2 * math.sin(t / 2))
-        elif model == "stereographic":
-            f = R / (2 * math.tan(t / 2))
-        else:  # orthographic
-            f = R / math.sin(min(t, math.pi / 2))
-        return [f / R]
-    return init
+def start_vector(cls, image_size, circle, theta):
+    """The family's start (its :meth:`initial` through ``circle`` at field angle ``theta``) as a vector."""
+    return cls.initial(image_size, circle, theta).to_vector(circle[2])
 
 
-def _paper_decode(x, R):
-    kt, ct = x[:5], x[5:9]
-    p = {f"k{i + 1}": float(kt[i] / R ** (i + 1)) for i in range(5)}
-    p.update({f"c{i + 1}": float(ct[i] * TWO_PI ** (-i)) for i in range(4)})
-    return p
-
-
-FAMILIES = {
-    **{m: Family(m, _classical_init(m), lambda x, R: {"f": float(x[0] * R)}, (1e-3,), (np.inf,))
-       for m in ("equidistant", "equisolid", "stereographic", "orthographic")},
-    "kannala_brandt": Family(
-        "kannala_brandt", lambda R, t: [1 / t, 1 / t, 0.0, 0.0, 0.0, 0.0],
-        lambda x, R: {"fx": float(x[0] * R), "fy": float(x[1] * R), "k1": float(x[2]), "k2": float(x[3]),
-                      "k3": float(x[4]), "k4": float(x[5])},
-        (1e-3, 1e-3, -np.inf, -np.inf, -np.inf, -np.inf), (np.inf,) * 6),
-    "ucm": Family(
-        "ucm", lambda R, t: [(math.cos(t) + 1) / math.sin(t)] * 2 + [1.0],
-        lambda x, R: {"fx": float(x[0] * R), "fy": float(x[1] * R), "xi": float(x[2])},
-        (1e-3, 1e-3, 0.0), (np.inf, np.inf, np.inf)),
-    "double_sphere": Family(
-        "double_sphere", lambda R, t: [0.5 * (1 + math.cos(t)) / math.sin(t)] * 2 + [0.0, 0.5],
-        lambda x, R: {"fx": float(x[0] * R), "fy": float(x[1] * R), "xi": float(x[2]), "alpha": float(x[3])},
-        (1e-3, 1e-3, -1.0, 0.0), (np.inf, np.inf, 1.0, 1.0)),
-    "paper_poly": Family(
-        "paper_poly", lambda R, t: [t, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], _paper_decode),
-}
-
-
-def paper_params(lens_model, R):
-    """The paper's parameters of a ``paper_poly`` lens in both unit systems.
-
-    Returns ``{"k1".."k5", "c1".."c5"}`` in the paper's units (``k_i`` in
-    rad/px^i, ``r`` in pixels) and ``{"kt1".., "ct1"..}`` normalised (``r/R``,
-    ``phi/2pi``).
-    """
-    p = dict(lens_model.params)
-    p["c5"] = lens_model.c5
-    out = {k: float(p[k]) for k in ("k1", "k2", "k3", "k4", "k5", "c1", "c2", "c3", "c4", "c5")}
-    out.update({f"kt{i}": float(p[f"k{i}"] * R ** i) for i in range(1, 6)})
-    out.update({f"ct{i}": float(p[f"c{i}"] * TWO_PI ** (i - 1)) for i in range(1, 6)})
-    return out
-
-
-def raw_model(model, image_size, principal_point, params):
-    """A zoo model instance *without* validation, for evaluation inside the fit.
-
-    The fit visits parameter vectors a validated constructor would reject
-    (non-monotonic on the way); the formula (``_unproject_xp``) is the zoo's
-    own, so the fitted lens is exactly the model that was optimised.
-    """
-    cls = MODELS[model]
-    m = cls.__new__(cls)
-    m.image_size = tuple(image_size)
-    m.principal_point = (float(principal_point[0]), float(principal_point[1]))
-    m.fov_deg = 360.0
-    m.params = dict(params)
-    for k, v in params.items():
-        setattr(m, k, v)
-    if model == "kannala_brandt":
-        m._td_max = np.inf
-    if model == "paper_poly":
-        m.r_max = np.inf
-    return m
-
-
-def raw_rays(m, u, v):
-    """Unit rays of pixels ``(u, v)`` by a (raw) model's formula, and its domain mask."""
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        x, y, z, ok = m._unproject_xp(NumpyOps, u, v)
-        d = np.stack([x, y, z], 1)
-        d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    ok = np.asarray(ok, bool) & np.all(np.isfinite(d), axis=1)
-    return np.where(np.isfinite(d), d, 0.0), ok
+def vector_bounds(cls, nm, nc=0, nq=0):
+    """Bounds of the fit's vector ``[model (nm), centre (nc), rotation (nq)]``, or None when there are none."""
+    flo, fhi = cls.vector_bounds(nm)
+    if not (np.any(np.isfinite(flo)) or np.any(np.isfinite(fhi)) or nc):
+        return None
+    return (np.concatenate([flo, [-CENTRE_BOUND] * nc, [-np.inf] * nq]),
+            np.concatenate([fhi, [CENTRE_BOUND] * nc, [np.inf] * nq]))
 
 
 # -- input checks ------------------------------------------------------------
@@ -229,7 +152,7 @@ def build_lens(model, image_size, pp, params, rim_theta_max):
 
     Returns ``(lens or None, reason or "")``.
     """
-    cls = MODELS[model]
+    cls = family_class(model)
     fov = min(2 * math.degrees(rim_theta_max) * (1 + 1e-9), cls.max_fov_deg)
     last = ""
     for s in (1.0, 0.999, 0.995, 0.99, 0.98, 0.96, 0.93, 0.9, 0.85, 0.8, 0.7, 0.6, 0.5):
@@ -252,7 +175,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     curves : CurveSet
         Images of straight lines (pixels) with family labels and the circle.
     family : str
-        A key of :data:`FAMILIES` (a zoo model name).
+        A zoo model name (``core.lens.MODELS``).
     manhattan : bool
         Require the vanishing directions of the three largest families of
         parallel lines (labels >= 0, >= 2 curves each) to be mutually
@@ -278,18 +201,16 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     max_points_per_curve : int or None
         Keep at most this many points per curve (evenly spaced).
     x0 : sequence or None
-        Start vector of the model part (dimensionless, as the family's ``init``).
+        Start vector of the model part (the family's vector form, ``to_vector(R)``).
 
     Returns
     -------
     FitResult
     """
     t_start = time.perf_counter()
-    if family not in FAMILIES:
-        raise UsageError(f"unknown lens family {family!r}; valid: {', '.join(FAMILIES)}")
+    cls = family_class(family)
     if manhattan_mode not in ("constrained", "penalty"):
         raise UsageError(f"manhattan_mode must be 'constrained' or 'penalty', got {manhattan_mode!r}")
-    fam = FAMILIES[family]
     cx0, cy0, R, circle_src = _circle_of(curves)
     usable = check_curves(curves, (cx0, cy0))
     cs = curves.subset(usable)
@@ -302,20 +223,17 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     pk = Packed.from_curves(cs, max_points_per_curve)
     N = len(pk.u)
     theta_nom = math.radians(nominal_fov_deg) / 2
-    xm = np.asarray(fam.init(R, theta_nom) if x0 is None else x0, float)
+    xm = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom) if x0 is None else x0, float)
     nm = len(xm)
     nc = 2 if refine_centre else 0
     hard = manhattan and manhattan_mode == "constrained"
     nq = 3 if hard else 0
     x_init = np.concatenate([xm, np.zeros(nc + nq)])
-    if fam.lower is not None or refine_centre:
-        flo = fam.lower if fam.lower is not None else (-np.inf,) * nm
-        fhi = fam.upper if fam.upper is not None else (np.inf,) * nm
-        lo = np.concatenate([flo, [-CENTRE_BOUND] * nc, [-np.inf] * nq])
-        hi = np.concatenate([fhi, [CENTRE_BOUND] * nc, [np.inf] * nq])
+    bounds = vector_bounds(cls, nm, nc, nq)
+    if bounds is not None:
+        lo, hi = bounds
         eps = np.where(np.isfinite(lo), 1e-9 * np.maximum(1, np.abs(np.where(np.isfinite(lo), lo, 0))), 0)
         x_init = np.clip(x_init, lo + eps, hi)
-        bounds = (lo, hi)
     else:
         bounds = (-np.inf, np.inf)
     rim_u, rim_v = _rim_points(cx0, cy0, R)
@@ -327,14 +245,14 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
 
     def model_of(x):
         pp = (cx0 + R * x[nm], cy0 + R * x[nm + 1]) if refine_centre else (cx0, cy0)
-        return raw_model(fam.model, cs.image_size, pp, fam.decode(x[:nm], R))
+        return cls.from_vector(x[:nm], cs.image_size, pp, R)
 
     def rotation_of(x):
         return state["Q0"] @ Rotation.from_rotvec(x[nm + nc:nm + nc + 3]).as_matrix()
 
     def terms(x):
         m = model_of(x)
-        rays, ok = raw_rays(m, pk.u, pk.v)
+        rays, ok = m.rays(pk.u, pk.v)
         w = state["w"]
         S = scatter(rays * np.sqrt(w[pk.idx])[:, None], pk.idx, pk.n_curves)
         poles = smallest_eigvec(S)
@@ -352,7 +270,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
             out["vd"] = vd
             out["orth"] = orthogonality_residuals(vd)
         if fov_deg is not None:
-            rr, _ = raw_rays(m, rim_u, rim_v)
+            rr, _ = m.rays(rim_u, rim_v)
             out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(fov_deg) / 2
         return out
 
@@ -371,7 +289,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
             if state.get("q_set"):  # keep the rotation reached so far
                 state["Q0"] = rotation_of(x)
             else:  # start at the orthogonalised free vanishing directions of the start lens
-                rays, _ = raw_rays(model_of(x), pk.u, pk.v)
+                rays, _ = model_of(x).rays(pk.u, pk.v)
                 S = scatter(rays * np.sqrt(state["w"][pk.idx])[:, None], pk.idx, pk.n_curves)
                 vd = vanishing_directions(smallest_eigvec(S) * np.sqrt(state["w"])[:, None], pk.families, labels)
                 state["Q0"] = nearest_rotation(vd.T)
@@ -399,14 +317,14 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         rejected = [int(usable[i]) for i in np.nonzero(state["w"] < 0.1)[0]]
     t = terms(sol.x)
     m = t["m"]
-    params = fam.decode(sol.x[:nm], R)
+    params = cls.params_from_vector(sol.x[:nm], R)
     pp = m.principal_point
     # field of view of the fitted lens: the largest theta it reaches on the circle
     ru, rv = _rim_points(cx0, cy0, R, 360)
-    rr, rok = raw_rays(m, ru, rv)
+    rr, rok = m.rays(ru, rv)
     rim_theta = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2])
     rim_theta_max = float(np.max(rim_theta[rok])) if np.any(rok) else theta_nom
-    lens, lens_reason = build_lens(fam.model, cs.image_size, pp, params, rim_theta_max)
+    lens, lens_reason = build_lens(family, cs.image_size, pp, params, rim_theta_max)
     rim_mean_deg = float(math.degrees(np.mean(rim_theta[rok]))) if np.any(rok) else float("nan")
     collapse = ""
     if not (0.5 * math.degrees(theta_nom) <= rim_mean_deg <= 1.5 * math.degrees(theta_nom)):
@@ -438,6 +356,6 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         diag["robust_rounds"] = rounds
         diag["curve_weights"] = state["w"].tolist()
         diag["rejected_curves"] = rejected
-    if family == "paper_poly" and lens is not None:
-        diag["params"] = paper_params(lens, R)
+    if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
+        diag["params"] = lens.paper_params(R)
     return FitResult(lens, diag)

@@ -10,7 +10,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from core.geometry import disc_grid, field_angle
-from solvers.fit import FAMILIES, build_lens, raw_model, raw_rays
+from solvers.fit import build_lens, family_class, start_vector, vector_bounds
 
 
 def best_member(true_lens, family, n=64, refine_centre=True):
@@ -25,38 +25,41 @@ def best_member(true_lens, family, n=64, refine_centre=True):
     ----------
     true_lens : LensModel
     family : str
-        A fit family (``solvers.fit.FAMILIES``: a zoo model name).
+        A fit family (a zoo model name, ``core.lens.MODELS``).
     n : int
         Grid across the diameter used for the fit.
     """
-    fam = FAMILIES[family]
+    cls = family_class(family)
     cx, cy, R = true_lens.image_circle()
     px = disc_grid(true_lens, n)
     a, ok = true_lens.unproject(px)
     px, a = px[ok], a[ok]
-    x0 = np.asarray(fam.init(R, true_lens.theta_max), float)
+    x0 = start_vector(cls, true_lens.image_size, (cx, cy, R), true_lens.theta_max)
     nm = len(x0)
     x0 = np.concatenate([x0, np.zeros(2 if refine_centre else 0)])
 
     def model_of(x):
         pp = (cx + R * x[nm], cy + R * x[nm + 1]) if refine_centre else (cx, cy)
-        return raw_model(fam.model, true_lens.image_size, pp, fam.decode(x[:nm], R))
+        return cls.from_vector(x[:nm], true_lens.image_size, pp, R)
 
     def fun(x):
-        b, _ = raw_rays(model_of(x), px[:, 0], px[:, 1])
+        b, _ = model_of(x).rays(px[:, 0], px[:, 1])
         return (b - a).ravel()  # chordal distance = angle to first order
 
-    bounds = (-np.inf, np.inf)
-    if fam.lower is not None:
+    bounds = vector_bounds(cls, nm)
+    if bounds is None:
+        bounds = (-np.inf, np.inf)
+    else:
         k = len(x0) - nm
-        bounds = (np.concatenate([fam.lower, [-np.inf] * k]), np.concatenate([fam.upper, [np.inf] * k]))
+        bounds = (np.concatenate([bounds[0], [-np.inf] * k]), np.concatenate([bounds[1], [np.inf] * k]))
         x0 = np.clip(x0, bounds[0] + np.where(np.isfinite(bounds[0]), 1e-9, 0), bounds[1])
     sol = least_squares(fun, x0, method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
                         bounds=bounds, max_nfev=2000)
     m = model_of(sol.x)
     ru = cx + R * np.cos(np.linspace(0, 2 * np.pi, 360, endpoint=False))
     rv = cy + R * np.sin(np.linspace(0, 2 * np.pi, 360, endpoint=False))
-    rr, rok = raw_rays(m, ru, rv)
+    rr, rok = m.rays(ru, rv)
     tmax = float(np.max(field_angle(rr[rok]))) if np.any(rok) else true_lens.theta_max
-    est, reason = build_lens(fam.model, true_lens.image_size, m.principal_point, fam.decode(sol.x[:nm], R), tmax)
+    est, reason = build_lens(family, true_lens.image_size, m.principal_point, cls.params_from_vector(sol.x[:nm], R),
+                             tmax)
     return est, reason

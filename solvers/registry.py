@@ -19,9 +19,13 @@ Line-based solvers (input: a :class:`~solvers.curves.CurveSet`):
 * ``paper+manhattan`` — the well-posed extension: plus orthogonal vanishing
   directions of three line families.
 * ``paper+manhattan+fov`` — both.
-* ``<baseline>`` and ``<baseline>+manhattan`` for equidistant, equisolid,
-  stereographic, orthographic, kannala_brandt, ucm, double_sphere
-  (parameters + centre, same objective).
+* ``<baseline>`` and ``<baseline>+manhattan`` for every zoo model that
+  declares a ``baseline`` line (equidistant, equisolid, stereographic,
+  orthographic, kannala_brandt, ucm, double_sphere: parameters + centre,
+  same objective).
+
+Each entry records the lens family it fits (``Entry.family``, a zoo model
+name), which the approximation floor and the reports use.
 
 Options of every line-based solver (see :func:`solvers.fit.fit_curves`):
 ``refine_centre``, ``robust``, ``nominal_fov_deg``, ``fov_deg`` (for the
@@ -40,7 +44,7 @@ from typing import Callable
 
 from core.errors import UsageError
 from solvers import extract
-from solvers.baselines import BASELINES, fit_baseline
+from solvers.baselines import baseline_models, fit_baseline
 from solvers.fit import fit_curves
 from solvers.opencv_baseline import calibrate, corners_from_images
 
@@ -56,12 +60,14 @@ class SolveResult:
 
 @dataclass(frozen=True)
 class Entry:
-    """One solver: its name, a one-line description, its input kind and its function."""
+    """One solver: its name, a one-line description, its input kind, its function and the
+    lens family (zoo model name) it fits."""
 
     name: str
     description: str
     input: str  # "curves" or "checkerboard views"
     fn: Callable
+    family: str
 
 
 def _paper(manhattan, fov):
@@ -98,23 +104,32 @@ def _opencv(curves=None, views=None, images=None, image_size=None, board=(9, 6),
 SOLVERS: dict[str, Entry] = {}
 
 
-def _add(name, description, fn, input="curves"):
-    SOLVERS[name] = Entry(name, description, input, fn)
+def _add(name, description, fn, family, input="curves"):
+    SOLVERS[name] = Entry(name, description, input, fn, family)
 
 
 _add("paper", "the paper exactly: theta = k1 r..k5 r^5, phi' = c1 phi..c5 phi^5 (9 params), "
-              "great-circle objective, centre from the circle", _paper(False, False))
+              "great-circle objective, centre from the circle", _paper(False, False), "paper_poly")
 _add("paper+fov", "paper + theta at the image circle pinned to a known FOV (fov_deg, default 185)",
-     _paper(False, True))
+     _paper(False, True), "paper_poly")
 _add("paper+manhattan", "paper + mutually orthogonal vanishing directions of three line families "
-                        "(the well-posed extension)", _paper(True, False))
-_add("paper+manhattan+fov", "paper+manhattan + theta at the circle pinned to a known FOV", _paper(True, True))
-for _m, _d in BASELINES.items():
-    _add(_m, f"{_d}, great-circle objective", _baseline(_m, False))
+                        "(the well-posed extension)", _paper(True, False), "paper_poly")
+_add("paper+manhattan+fov", "paper+manhattan + theta at the circle pinned to a known FOV", _paper(True, True),
+     "paper_poly")
+for _m, _d in baseline_models().items():
+    _add(_m, f"{_d}, great-circle objective", _baseline(_m, False), _m)
     _add(f"{_m}+manhattan", f"{_d}, great-circle objective + orthogonal vanishing directions",
-         _baseline(_m, True))
+         _baseline(_m, True), _m)
 _add("opencv_checker", "target-based: cv2.fisheye.calibrate (Kannala-Brandt) on checkerboard views "
-                       "(views=[(obj, img)] + image_size, or images=[...])", _opencv, "checkerboard views")
+                       "(views=[(obj, img)] + image_size, or images=[...])", _opencv, "kannala_brandt",
+     "checkerboard views")
+
+
+def family_of(name: str) -> str:
+    """The lens family (zoo model name) a registered solver fits; UsageError for an unknown solver."""
+    if name not in SOLVERS:
+        raise UsageError(f"unknown solver {name!r}; valid: {', '.join(SOLVERS)}")
+    return SOLVERS[name].family
 
 
 def solver_names() -> list[str]:

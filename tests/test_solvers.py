@@ -13,7 +13,7 @@ from core.errors import UsageError
 from metrics.accuracy import ambiguity_valley, angular_error, approximation_floor, centre_error_px
 from solvers import extract, registry
 from solvers.curves import CurveSet
-from solvers.fit import FAMILIES, fit_curves, raw_model, raw_rays
+from solvers.fit import fit_curves
 from solvers.floor import best_member
 from solvers.opencv_baseline import synthetic_checker_views
 from solvers.oracle import from_truth, line_image, synthetic_room
@@ -153,10 +153,13 @@ def test_fitted_lens_is_the_model_that_was_optimised():
     cs = from_truth(t, sigma_px=0.2, seed=4)
     for fam in ("paper_poly", "kannala_brandt", "double_sphere"):
         r = fit_curves(cs, fam, manhattan=True, refine_centre=fam != "paper_poly", max_points_per_curve=50)
-        raw = raw_model(FAMILIES[fam].model, r.lens.image_size, r.lens.principal_point, r.lens.params)
+        # the optimiser's own (unchecked) member, built from its final vector
+        x = np.asarray(r.diagnostics["x"])[:len(r.lens.to_vector(1.0))]
+        raw = lens.get_model(fam).from_vector(x, r.lens.image_size, r.lens.principal_point, r.diagnostics["circle"][2])
+        assert not raw.checked and raw.params == pytest.approx(r.lens.params, rel=0, abs=0)
         px = np.concatenate(cs.curves)[::7]
         a, ok = r.lens.unproject(px)
-        b, _ = raw_rays(raw, px[:, 0], px[:, 1])
+        b, _ = raw.rays(px[:, 0], px[:, 1])
         assert np.max(np.abs(a[ok] - b[ok])) < 1e-12
 
 

@@ -10,22 +10,26 @@
 
 Models (``lens.MODELS``): equidistant, equisolid, stereographic,
 orthographic, kannala_brandt, paper_poly, ucm, double_sphere, ocamcalib.
-Each declares ``param_names`` and ``param_doc`` beside its formulas.
+Each declares its parameters (``params_spec``: groups, bounds, vector
+scales), its initialiser and preset, and the Jacobians of ``project``
+beside its formulas, and registers itself (``@register``); the imports
+below, in this order, fill ``MODELS``.
 """
 from __future__ import annotations
 
-from core.lens.base import LensModel, LensSpecError, NumpyOps, RadialLens
-from core.lens.classical import Equidistant, Equisolid, Orthographic, Stereographic
-from core.lens.io import from_dict, load, load_ocamcalib, load_opencv_fisheye, save, save_opencv_fisheye
+from core.lens.base import LensModel, LensSpecError, NumpyOps, Param, RadialLens
+from core.lens.registry import MODELS, get_model, model_names, register, unregister
+from core.lens.classical import Equidistant, Equisolid, Orthographic, Stereographic  # noqa: I001 (registration order)
 from core.lens.kannala_brandt import KannalaBrandt
-from core.lens.ocamcalib import OCamCalib
 from core.lens.paper import PaperPoly, c5_from
-from core.lens.presets import preset, preset_names
-from core.lens.registry import MODELS, get_model, model_names
 from core.lens.ucm import DoubleSphere, UnifiedCamera
+from core.lens.ocamcalib import OCamCalib
+from core.lens.io import from_dict, load, load_ocamcalib, load_opencv_fisheye, save, save_opencv_fisheye
+from core.lens.presets import preset, preset_names
 
 __all__ = [
-    "LensModel", "RadialLens", "LensSpecError", "NumpyOps", "MODELS", "get_model", "model_names",
+    "LensModel", "RadialLens", "LensSpecError", "NumpyOps", "Param", "MODELS", "get_model", "model_names",
+    "register", "unregister",
     "Equidistant", "Equisolid", "Stereographic", "Orthographic", "KannalaBrandt", "PaperPoly",
     "UnifiedCamera", "DoubleSphere", "OCamCalib", "c5_from",
     "preset", "preset_names", "from_dict", "load", "save", "load_ocamcalib", "load_opencv_fisheye", "save_opencv_fisheye",

@@ -14,10 +14,31 @@ formula, :meth:`LensModel._unproject_xp`, is written against a tiny array
 namespace (:class:`NumpyOps` here, a Dr.Jit one in the renderer), so the
 Mitsuba sensor evaluates exactly the same definition as the solvers and the
 correction code.
+
+A model class also declares, in one place, everything a solver needs
+(in the spirit of COLMAP's ``sensor/models.h`` and basalt's ``camera/``):
+
+* its parameters (:class:`Param`), in groups (``focal``, ``distortion``;
+  the principal point is the group every model shares), each with its
+  bounds and its scale in the dimensionless *vector* form the optimiser
+  works on (:meth:`LensModel.to_vector` / :meth:`LensModel.from_vector`);
+* :meth:`LensModel.initial` (the simplest member through an image circle,
+  a fit's start) and :meth:`LensModel.preset` (a realistic member that
+  fills an image, the ground truth of the suites);
+* its monotonicity limit (:meth:`LensModel.monotonic_limit`; one shared
+  check on one grid, :data:`MONOTONIC_SAMPLES`);
+* the Jacobians of ``project`` (:meth:`LensModel.project_jacobian`: d pixel
+  / d ray and d pixel / d parameters), analytic where the formula allows,
+  and from them the Jacobians of ``unproject`` by implicit differentiation
+  (:meth:`LensModel.unproject_jacobian`).
+
+A class joins the zoo with :func:`core.lens.registry.register` (a class
+decorator); adding a model is one module.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -45,6 +66,19 @@ class NumpyOps:
     @staticmethod
     def select(cond, a, b):
         return np.where(cond, a, b)
+
+
+#: samples of the one monotonicity grid (every model's check, every range)
+MONOTONIC_SAMPLES = 4097
+#: the parameter groups, in vector order (the principal point is shared by every model)
+GROUPS = ("focal", "distortion", "principal_point")
+#: relative step of the finite-difference Jacobian fallback
+FD_STEP = 1e-6
+
+
+def monotonic_grid(lo, hi):
+    """The one grid of the monotonicity checks: :data:`MONOTONIC_SAMPLES` points on ``[lo, hi]``."""
+    return np.linspace(lo, hi, MONOTONIC_SAMPLES)
 
 
 def horner(coeffs, x):
@@ -89,6 +123,57 @@ def invert_monotonic(fn, target, lo, hi, *, dfn=None, iters=100, tol=0.0):
     return x
 
 
+def polar_jacobian(d, r, dr):
+    """``m = r(theta) (cos phi, sin phi)`` of rays ``d (N, 3)`` and its derivative ``dm/dd (N, 2, 3)``.
+
+    Parameters
+    ----------
+    d : (N, 3) array
+        Unit rays.
+    r, dr : (N,) arrays
+        The radial function ``r(theta)`` and ``dr/dtheta`` at each ray's theta.
+
+    Returns
+    -------
+    m : (N, 2) array
+    J : (N, 2, 3) array
+        Derivative along the sphere (the radial component is arbitrary; the
+        caller projects it out).  At the axis ``phi`` is taken as 0, where
+        ``r / rho -> dr/dtheta``.
+    """
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    rho = np.hypot(x, y)
+    pos = rho > 0
+    safe = np.where(pos, rho, 1.0)
+    c = np.where(pos, x / safe, 1.0)
+    s = np.where(pos, y / safe, 0.0)
+    r_rho = np.where(pos, r / safe, dr)  # r / rho, its limit dr/dtheta at the axis (|d| = 1)
+    # grad theta = (z cos phi, z sin phi, -rho); rho * grad phi = (-sin phi, cos phi, 0)
+    gt = np.stack([z * c, z * s, -rho], 1)
+    gp = np.stack([-s, c, np.zeros_like(s)], 1)
+    J = np.empty((len(d), 2, 3))
+    J[:, 0] = (dr * c)[:, None] * gt - (r_rho * s)[:, None] * gp
+    J[:, 1] = (dr * s)[:, None] * gt + (r_rho * c)[:, None] * gp
+    return np.stack([r * c, r * s], 1), J
+
+
+def azimuth(d):
+    """``(cos phi, sin phi)`` of rays ``(N, 3)`` (``(1, 0)`` on the axis)."""
+    rho = np.hypot(d[:, 0], d[:, 1])
+    pos = rho > 0
+    safe = np.where(pos, rho, 1.0)
+    return np.stack([np.where(pos, d[:, 0] / safe, 1.0), np.where(pos, d[:, 1] / safe, 0.0)], 1)
+
+
+def tangent_basis(d):
+    """Two unit vectors ``(N, 3, 2)`` spanning the tangent plane of the unit sphere at ``d``."""
+    a = np.where(np.abs(d[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    e1 = np.cross(d, a)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(d, e1)
+    return np.stack([e1, e2], 2)
+
+
 def _as_points(a, name, dim):
     arr = np.asarray(a, dtype=np.float64)
     if arr.ndim == 1 and arr.shape[0] == dim:
@@ -98,25 +183,87 @@ def _as_points(a, name, dim):
     return arr
 
 
+@dataclass(frozen=True)
+class Param:
+    """One declared parameter of a model.
+
+    Attributes
+    ----------
+    name : str
+    group : {"focal", "distortion"}
+    doc : str
+    default : float, list or None
+        Value when the spec omits it (None: required).
+    lower, upper : float
+        Bounds in the vector form (dimensionless), for the optimiser.
+    r_power : int
+        Vector scale: ``value = x * unit * scale**r_power`` (``scale`` is the
+        image-circle radius R in pixels: 1 for a focal length, ``-i`` for a
+        coefficient of ``r**i``).
+    unit : float
+    size : bool
+        True for a list parameter (OCamCalib's ``ss``) whose length is free;
+        its element ``i`` has ``r_power + i * r_step``.
+    r_step : int
+    """
+
+    name: str
+    group: str
+    doc: str
+    default: Any = None
+    lower: float = -np.inf
+    upper: float = np.inf
+    r_power: int = 0
+    unit: float = 1.0
+    size: bool = False
+    r_step: int = 0
+
+
+def focal(name="f", doc="focal length in pixels"):
+    """A focal length (px): vector ``f / R``, bounded below by 1e-3."""
+    return Param(name, "focal", doc, lower=1e-3, r_power=1)
+
+
 class LensModel:
     """Base class: a central camera with a known image-to-ray function.
 
-    Subclasses declare ``name``, ``param_names`` (and ``param_doc``), the
-    model's own ``max_fov_deg``, and implement ``_unproject_xp`` and
-    ``_project``.  Parameters live in ``self.params`` (a dict, in the
-    declared order) and, for convenience, as attributes.
+    Subclasses declare ``name``, ``params_spec`` (a tuple of :class:`Param`),
+    the model's own ``max_fov_deg``, and implement ``_unproject_xp``,
+    ``_project``, :meth:`initial` and :meth:`preset`, and, where the formula
+    allows, ``_project_jacobian`` (else ``project_jacobian`` falls back to
+    central differences and ``analytic_jacobian`` is False).  Parameters
+    live in ``self.params`` (a dict, in the declared order) and, for
+    convenience, as attributes.
+
+    ``LensModel(..., check=False)`` (or :meth:`from_vector` with
+    ``check=False``) builds a member without validation: the optimiser visits
+    parameters a validated lens would refuse (non-monotonic on the way);
+    the formulas are the same.
     """
 
     name: ClassVar[str] = ""
+    params_spec: ClassVar[tuple[Param, ...]] = ()
+    max_fov_deg: ClassVar[float] = 360.0
+    description: ClassVar[str] = ""
+    #: one line on the model as a line-based baseline solver (None: not a baseline)
+    baseline: ClassVar[str | None] = None
+    #: False where project_jacobian falls back to finite differences
+    analytic_jacobian: ClassVar[bool] = True
+
+    # derived from params_spec by __init_subclass__
     param_names: ClassVar[tuple[str, ...]] = ()
     param_doc: ClassVar[dict[str, str]] = {}
-    #: parameters that may be omitted, with their default
     param_defaults: ClassVar[dict[str, Any]] = {}
-    max_fov_deg: ClassVar[float] = 360.0
-    #: True when ``fx``/``fy`` exist (elliptic); radial models use one ``f``
-    description: ClassVar[str] = ""
 
-    def __init__(self, image_size, principal_point=None, fov_deg=185.0, params=None, **kw):
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if "params_spec" in cls.__dict__:
+            spec = cls.params_spec
+            cls.param_names = tuple(p.name for p in spec)
+            cls.param_doc = {p.name: p.doc for p in spec}
+            cls.param_defaults = {p.name: p.default for p in spec if p.default is not None}
+
+    def __init__(self, image_size, principal_point=None, fov_deg=185.0, params=None, *, check=True, **kw):
         params = dict(params or {})
         params.update(kw)
         try:
@@ -132,14 +279,14 @@ class LensModel:
             cx, cy = (float(v) for v in principal_point)
         except (TypeError, ValueError):
             raise LensSpecError(f"{self.name}: principal_point must be [cx, cy], got {principal_point!r}")
-        if not (math.isfinite(cx) and math.isfinite(cy)):
+        if check and not (math.isfinite(cx) and math.isfinite(cy)):
             raise LensSpecError(f"{self.name}: principal_point must be finite")
         self.principal_point = (cx, cy)
         try:
             fov = float(fov_deg)
         except (TypeError, ValueError):
             raise LensSpecError(f"{self.name}: fov_deg must be a number, got {fov_deg!r}")
-        if not (0.0 < fov <= self.max_fov_deg):
+        if check and not (0.0 < fov <= self.max_fov_deg):
             raise LensSpecError(
                 f"{self.name}: fov_deg must be in (0, {self.max_fov_deg:g}], got {fov:g}")
         self.fov_deg = fov
@@ -155,13 +302,30 @@ class LensModel:
             raise LensSpecError(
                 f"{self.name}: missing parameter(s) {', '.join(missing)}; "
                 f"expected {', '.join(self.param_names)}")
-        self.params = {k: self._coerce(k, params[k]) for k in self.param_names}
+        if check:
+            self.params = {k: self._coerce(k, params[k]) for k in self.param_names}
+        else:
+            self.params = {k: ([float(x) for x in params[k]] if isinstance(params[k], (list, tuple, np.ndarray))
+                               else float(params[k])) for k in self.param_names}
         for k, v in self.params.items():
             setattr(self, k, v)
-        self._validate()
+        self.checked = bool(check)
+        if check:
+            self._validate()
+            self._check_monotonic()
+        self._derive()
 
     # -- parameters --------------------------------------------------------
     def _coerce(self, key, value):
+        spec = next(p for p in self.params_spec if p.name == key)
+        if spec.size:
+            try:
+                vals = [float(x) for x in value]
+            except (TypeError, ValueError):
+                raise LensSpecError(f"{self.name}: {key} must be a list of numbers, got {value!r}")
+            if len(vals) < 2 or not all(math.isfinite(x) for x in vals):
+                raise LensSpecError(f"{self.name}: {key} needs at least two finite coefficients")
+            return vals
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -171,29 +335,22 @@ class LensModel:
         return v
 
     def _validate(self):
-        """Check the parameters; raise LensSpecError.  Subclasses extend."""
-        for k in ("f", "fx", "fy"):
-            if k in self.params and self.params[k] <= 0:
-                raise LensSpecError(f"{self.name}: focal length {k} must be positive, got {self.params[k]:g}")
-
-    def _check_monotonic(self, n=4097):
-        """Require the image radius to grow strictly with theta up to fov/2.
-
-        Projects rays at increasing theta along eight azimuths and checks the
-        distance from the principal point; raises LensSpecError otherwise.
-        """
-        th = np.linspace(0.0, self.theta_max, n)
-        cx, cy = self.principal_point
-        for phi in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-            d = np.stack([np.sin(th) * np.cos(phi), np.sin(th) * np.sin(phi), np.cos(th)], 1)
-            px, ok = self._project(d)
-            rr = np.hypot(px[:, 0] - cx, px[:, 1] - cy)
-            if not np.all(ok) or not np.all(np.isfinite(rr)) or np.any(np.diff(rr) <= 0):
-                bad = th[1:][np.diff(rr) <= 0] if np.all(np.isfinite(rr)) else th
-                at = math.degrees(bad[0]) if len(bad) else math.degrees(self.theta_max)
+        """Check the parameter ranges; raise LensSpecError.  Subclasses extend."""
+        for p in self.params_spec:
+            if p.group == "focal" and self.params[p.name] <= 0:
                 raise LensSpecError(
-                    f"{self.name}: projection is not monotonic in theta inside the requested "
-                    f"field of view (fails near theta = {at:.2f} deg of {self.fov_deg / 2:g})")
+                    f"{self.name}: focal length {p.name} must be positive, got {self.params[p.name]:g}")
+
+    def _derive(self):
+        """Set derived quantities (domain limits) after the parameters; ``self.checked`` says
+        whether the lens was validated (an unchecked lens has an unlimited domain)."""
+
+    @classmethod
+    def groups(cls) -> dict[str, tuple[str, ...]]:
+        """Parameter names by group (``focal``, ``distortion``, ``principal_point``)."""
+        out = {g: tuple(p.name for p in cls.params_spec if p.group == g) for g in GROUPS[:2]}
+        out["principal_point"] = ("cx", "cy")
+        return out
 
     def with_params(self, **changes) -> "LensModel":
         """A copy with some parameters (or image_size/principal_point/fov_deg) changed."""
@@ -203,6 +360,134 @@ class LensModel:
                 d[k] = changes.pop(k)
         d["params"].update(changes)
         return type(self).from_dict(d)
+
+    # -- the vector form (the optimiser's) ----------------------------------
+    @classmethod
+    def vector_layout(cls, n=None):
+        """``[(param name, list index or None, Param, r_power)]`` of a vector of length ``n``.
+
+        ``n`` is needed only where a list parameter has a free length (it
+        takes what the scalar parameters leave).
+        """
+        scalars = sum(1 for p in cls.params_spec if not p.size)
+        out = []
+        for p in cls.params_spec:
+            if p.size:
+                if n is None:
+                    raise ValueError(f"{cls.name}: the vector length is needed ({p.name} has a free length)")
+                out += [(p.name, i, p, p.r_power + i * p.r_step) for i in range(n - scalars)]
+            else:
+                out.append((p.name, None, p, p.r_power))
+        return out
+
+    def vector_names(self) -> list[str]:
+        """Names of the vector's entries (``ss[2]`` for list elements), in order."""
+        return [k if i is None else f"{k}[{i}]" for k, i, _, _ in self._layout()]
+
+    def _layout(self):
+        n = sum(len(self.params[p.name]) if p.size else 1 for p in self.params_spec)
+        return self.vector_layout(n)
+
+    def vector_scales(self, scale) -> np.ndarray:
+        """``d value / d x`` of each vector entry: ``unit * scale**r_power``."""
+        return np.array([p.unit * float(scale) ** rp for _, _, p, rp in self._layout()])
+
+    @classmethod
+    def vector_bounds(cls, n=None):
+        """``(lower, upper)`` arrays of the vector form (dimensionless)."""
+        lay = cls.vector_layout(n)
+        return np.array([p.lower for *_, p, _ in lay], float), np.array([p.upper for *_, p, _ in lay], float)
+
+    def to_vector(self, scale) -> np.ndarray:
+        """The parameters (focal, distortion) as the dimensionless vector: ``value / (unit * scale**r_power)``."""
+        vals = [self.params[k] if i is None else self.params[k][i] for k, i, _, _ in self._layout()]
+        return np.array([v / (p.unit * float(scale) ** rp) for v, (_, _, p, rp) in zip(vals, self._layout())])
+
+    @classmethod
+    def params_from_vector(cls, x, scale) -> dict:
+        """Model parameters (model units) of a vector."""
+        x = np.asarray(x, float)
+        lay = cls.vector_layout(len(x))
+        out: dict[str, Any] = {}
+        for xi, (k, i, p, rp) in zip(x, lay):
+            v = float(xi * (p.unit * float(scale) ** rp))
+            if i is None:
+                out[k] = v
+            else:
+                out.setdefault(k, []).append(v)
+        return out
+
+    @classmethod
+    def from_vector(cls, x, image_size, principal_point, scale, fov_deg=None, check=False) -> "LensModel":
+        """The member of a vector (see :meth:`to_vector`).
+
+        ``check=False`` (the optimiser's): no validation, the domain
+        unlimited; ``check=True``: the validated lens with ``fov_deg``.
+        """
+        fov = cls.max_fov_deg if fov_deg is None else fov_deg
+        return cls(image_size, principal_point, fov, cls.params_from_vector(x, scale), check=check)
+
+    # -- initialiser and preset ----------------------------------------------
+    @classmethod
+    def initial(cls, image_size, circle, theta) -> "LensModel":  # pragma: no cover - abstract
+        """The simplest member whose image circle ``(cx, cy, R)`` sees the field angle ``theta`` (rad).
+
+        A fit's start (unchecked; equidistant-like where the family allows).
+        """
+        raise NotImplementedError
+
+    @classmethod
+    def preset(cls, image_size, fov_deg, principal_point=None, R=None) -> "LensModel":  # pragma: no cover
+        """A realistic member whose ``fov/2`` cone has image radius ``R`` (the suites' ground truth)."""
+        raise NotImplementedError
+
+    # -- monotonicity -------------------------------------------------------
+    def _radial_profile(self, theta_hi):
+        """``(theta, r, ok)``, each ``(K, n)``: field angle and image radius along ``K`` paths
+        from the centre outwards, sampled on the one grid up to ``theta_hi``.
+
+        The default samples theta (:func:`monotonic_grid`) along eight
+        azimuths through ``_project``; models given as theta(r) sample r.
+        """
+        th = monotonic_grid(0.0, theta_hi)
+        phi = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+        st = np.sin(th)[None, :]
+        d = np.stack([st * np.cos(phi)[:, None], st * np.sin(phi)[:, None], np.broadcast_to(np.cos(th), st.shape
+                                                                                            ).repeat(8, 0)], 2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            px, ok = self._project(d.reshape(-1, 3))
+        cx, cy = self.principal_point
+        r = np.hypot(px[:, 0] - cx, px[:, 1] - cy).reshape(8, -1)
+        return np.broadcast_to(th, r.shape), r, ok.reshape(8, -1)
+
+    def monotonic_limit(self, theta_hi=None) -> float:
+        """The field angle (rad) up to which the image radius grows strictly with theta.
+
+        Searched on the one grid up to ``theta_hi`` (default ``fov/2``); the
+        result is ``theta_hi`` where it holds all the way, else the last
+        angle before it fails (turns, leaves the domain, or never reaches).
+        """
+        theta_hi = self.theta_max if theta_hi is None else float(theta_hi)
+        th, r, ok = self._radial_profile(theta_hi)
+        with np.errstate(invalid="ignore"):
+            good = ok[:, 1:] & ok[:, :1] & np.isfinite(r[:, 1:]) & np.isfinite(th[:, 1:]) \
+                & (np.diff(r, axis=1) > 0) & (np.diff(th, axis=1) > 0)
+        lim = theta_hi
+        for k in range(len(th)):  # K <= 8 paths
+            bad = np.nonzero(~good[k])[0]
+            if len(bad):
+                lim = min(lim, float(th[k, bad[0]]))
+            elif np.max(th[k]) < theta_hi * (1 - 1e-12):
+                lim = min(lim, float(th[k, -1]))
+        return lim
+
+    def _check_monotonic(self):
+        """The one monotonicity check: LensSpecError unless :meth:`monotonic_limit` reaches fov/2."""
+        lim = self.monotonic_limit()
+        if lim < self.theta_max:
+            raise LensSpecError(
+                f"{self.name}: projection is not monotonic in theta inside the requested field of view "
+                f"(fails near theta = {math.degrees(lim):.2f} deg of {self.fov_deg / 2:g})")
 
     # -- geometry ----------------------------------------------------------
     @property
@@ -217,12 +502,7 @@ class LensModel:
         fov/2``) or the model's domain; their pixels are NaN.  Pixels outside
         the image rectangle are still returned (and valid).
         """
-        d = _as_points(rays, "rays", 3)
-        n = np.linalg.norm(d, axis=1, keepdims=True)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d = d / n
-        theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
-        inside = np.isfinite(theta) & (theta <= self.theta_max * (1 + 1e-12))
+        d, inside = self._unit_inside(rays)
         px = np.full((d.shape[0], 2), np.nan)
         if np.any(inside):
             p, ok = self._project(d[inside])
@@ -231,6 +511,14 @@ class LensModel:
             px[inside] = np.where(ok[:, None], p, np.nan)
             inside = sub
         return px, inside & np.all(np.isfinite(px), axis=1)
+
+    def _unit_inside(self, rays):
+        d = _as_points(rays, "rays", 3)
+        n = np.linalg.norm(d, axis=1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            d = d / n
+        theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
+        return d, np.isfinite(theta) & (theta <= self.theta_max * (1 + 1e-12))
 
     def unproject(self, pixels):
         """Pixels ``(N, 2)`` to unit rays ``(N, 3)`` and ``valid (N,)``.
@@ -248,6 +536,20 @@ class LensModel:
         d[~ok] = np.nan
         return d, ok
 
+    def rays(self, u, v):
+        """Unit rays of pixels ``(u, v)`` by the formula alone, and its domain mask (the optimiser's).
+
+        No field-of-view test; non-finite components are 0 (so a residual
+        stays finite), and the rays outside the domain are returned as the
+        formula gives them, with ``ok`` False.
+        """
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            x, y, z, ok = self._unproject_xp(NumpyOps, u, v)
+            d = np.stack([x, y, z], 1)
+            d = d / np.linalg.norm(d, axis=1, keepdims=True)
+        ok = np.asarray(ok, bool) & np.all(np.isfinite(d), axis=1)
+        return np.where(np.isfinite(d), d, 0.0), ok
+
     def _project(self, d):  # pragma: no cover - abstract
         """Unit rays (M, 3), all inside the FOV -> (pixels (M, 2), ok (M,))."""
         raise NotImplementedError
@@ -260,6 +562,103 @@ class LensModel:
         the FOV limit is applied by the caller.
         """
         raise NotImplementedError
+
+    # -- Jacobians ------------------------------------------------------------
+    def _project_jacobian(self, d):
+        """Unit rays (M, 3) inside the FOV -> ``(pixels, d px/d ray (M, 2, 3), d px/d params (M, 2, P))``.
+
+        Params are the vector entries in model units (:meth:`vector_names`),
+        without the principal point.  The ray derivative may carry any
+        radial component (it is projected out).  This fallback is central
+        differences; models override it with their analytic form.
+        """
+        px, _ = self._project(d)
+        Jd = np.empty((len(d), 2, 3))
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = FD_STEP
+            a, _ = self._project(_normalise(d + e))
+            b, _ = self._project(_normalise(d - e))
+            Jd[:, :, j] = (a - b) / (2 * FD_STEP)
+        x = self.to_vector(1.0)
+        Jp = np.empty((len(d), 2, len(x)))
+        for j in range(len(x)):
+            h = FD_STEP * max(abs(x[j]), 1e-3)
+            xa, xb = x.copy(), x.copy()
+            xa[j] += h
+            xb[j] -= h
+            a, _ = self.from_vector(xa, self.image_size, self.principal_point, 1.0)._project(d)
+            b, _ = self.from_vector(xb, self.image_size, self.principal_point, 1.0)._project(d)
+            Jp[:, :, j] = (a - b) / (2 * h)
+        return px, Jd, Jp
+
+    def project_jacobian(self, rays):
+        """Pixels of rays and their derivatives.
+
+        Parameters
+        ----------
+        rays : (N, 3) array
+            Any length (the derivative is with respect to the ray as given).
+
+        Returns
+        -------
+        px : (N, 2) array
+            As :meth:`project` (NaN where invalid).
+        J_ray : (N, 2, 3) array
+            d pixel / d ray (zero along the ray itself).
+        J_params : (N, 2, P + 2) array
+            d pixel / d parameters: the vector entries in model units
+            (:meth:`vector_names`), then ``cx, cy``.
+        valid : (N,) bool array
+        """
+        raw = _as_points(rays, "rays", 3)
+        d, inside = self._unit_inside(raw)
+        px, valid = self.project(raw)
+        P = len(self._layout())
+        Jr = np.full((len(d), 2, 3), np.nan)
+        Jp = np.full((len(d), 2, P + 2), np.nan)
+        if np.any(valid):
+            du = d[valid]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                _, Jd, Jq = self._project_jacobian(du)
+            n = np.linalg.norm(raw[valid], axis=1)
+            proj = (np.eye(3)[None] - du[:, :, None] * du[:, None, :]) / n[:, None, None]
+            Jr[valid] = Jd @ proj
+            Jp[valid, :, :P] = Jq
+            Jp[valid, :, P:] = np.eye(2)[None]
+        return px, Jr, Jp, valid
+
+    def unproject_jacobian(self, pixels):
+        """Rays of pixels and their derivatives, by implicit differentiation of ``project``.
+
+        ``project(unproject(p; q); q) = p`` gives ``J_ray dray = dp - J_q dq``,
+        solved in the tangent plane of the sphere at the ray.
+
+        Returns
+        -------
+        rays : (N, 3) array
+        dray_dparams : (N, 3, P + 2) array
+            Columns as ``J_params`` of :meth:`project_jacobian`.
+        dray_dpixel : (N, 3, 2) array
+        valid : (N,) bool array
+        """
+        d, ok = self.unproject(pixels)
+        P = len(self._layout())
+        dq = np.full((len(d), 3, P + 2), np.nan)
+        dp = np.full((len(d), 3, 2), np.nan)
+        if np.any(ok):
+            _, Jr, Jq, v = self.project_jacobian(d[ok])
+            B = tangent_basis(d[ok])
+            Ainv = np.linalg.inv(Jr @ B)
+            dp[ok] = B @ Ainv
+            dq[ok] = -(B @ Ainv) @ Jq
+        return d, dq, dp, ok
+
+    def pixels_per_radian(self) -> float:
+        """Pixels per radian at the principal point: the mean of the x and y scales of d pixel / d ray
+        on the axis (the one definition)."""
+        _, J, _, _ = self.project_jacobian(np.array([[0.0, 0.0, 1.0]]))
+        return float(0.5 * (abs(J[0, 0, 0]) + abs(J[0, 1, 1])))
 
     def image_circle(self):
         """``(cx, cy, radius)`` of the image of the ``fov/2`` cone (mean radius).
@@ -313,22 +712,53 @@ class LensModel:
                 f"{self.principal_point[1]:.3f}), size={self.image_size}, fov={self.fov_deg:g})")
 
 
-class RadialLens(LensModel):
-    """A radially symmetric model ``r = R(theta)`` (pixels) with one focal length.
+def _normalise(d):
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
 
-    Subclasses define :meth:`r_of_theta` (numpy) and :meth:`theta_of_r` (any
-    ops); the 2-D formulas are shared here.
+
+def fill_radius(image_size, fill=0.96) -> float:
+    """Radius (px) of an image circle that fills ``fill`` of the shorter image side (the presets')."""
+    return fill * min(image_size) / 2.0
+
+
+class RadialLens(LensModel):
+    """A radially symmetric model ``r = f g(theta)`` (pixels) with one focal length ``f``.
+
+    Subclasses define :meth:`g` and :meth:`dg` (numpy) and :meth:`theta_of_r`
+    (any ops); the 2-D formulas, the initialiser, the preset and the
+    Jacobians are shared here.
     """
 
-    def r_of_theta(self, theta):  # pragma: no cover - abstract
+    params_spec = (focal(),)
+
+    def g(self, theta):  # pragma: no cover - abstract
+        """``r / f`` at field angle theta."""
         raise NotImplementedError
+
+    def dg(self, theta):  # pragma: no cover - abstract
+        """``d g / d theta``."""
+        raise NotImplementedError
+
+    def r_of_theta(self, theta):
+        return self.f * self.g(theta)
 
     def theta_of_r(self, ops, r):  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _validate(self):
-        super()._validate()
-        self._check_monotonic()
+    @classmethod
+    def _g_at(cls, theta):
+        """``g(theta)`` of the class (for the initialiser and the preset)."""
+        return float(cls((1, 1), None, cls.max_fov_deg, {"f": 1.0}, check=False).g(theta))
+
+    @classmethod
+    def initial(cls, image_size, circle, theta):
+        cx, cy, R = circle
+        return cls(image_size, (cx, cy), cls.max_fov_deg, {"f": R / cls._g_at(theta)}, check=False)
+
+    @classmethod
+    def preset(cls, image_size, fov_deg, principal_point=None, R=None):
+        R = fill_radius(image_size) if R is None else R
+        return cls(image_size, principal_point, fov_deg, {"f": R / cls._g_at(math.radians(fov_deg) / 2)})
 
     def _project(self, d):
         rho = np.hypot(d[:, 0], d[:, 1])
@@ -339,6 +769,13 @@ class RadialLens(LensModel):
         u = cx + r * d[:, 0] / safe
         v = cy + r * d[:, 1] / safe
         return np.stack([u, v], 1), np.isfinite(r)
+
+    def _project_jacobian(self, d):
+        theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
+        g = self.g(theta)
+        m, J = polar_jacobian(d, self.f * g, self.f * self.dg(theta))
+        px = m + np.array(self.principal_point)
+        return px, J, (m / self.f)[:, :, None]
 
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point

@@ -1,4 +1,4 @@
-"""The four classical fisheye projections, ``r = R(theta)`` with one focal length ``f`` (px).
+"""The four classical fisheye projections, ``r = f g(theta)`` with one focal length ``f`` (px).
 
 ========================  =========================  ======================
 model                     image radius r(theta)      largest FOV
@@ -11,20 +11,27 @@ model                     image radius r(theta)      largest FOV
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from core.lens.base import RadialLens
+from core.lens.registry import register
 
-_F_DOC = {"f": "focal length in pixels"}
 
-
+@register
 class Equidistant(RadialLens):
     """Equidistant (f-theta) projection: ``r = f * theta``."""
 
     name = "equidistant"
-    param_names = ("f",)
-    param_doc = _F_DOC
     max_fov_deg = 360.0
+    baseline = "r = f theta (f + centre)"
+
+    def g(self, theta):
+        return theta
+
+    def dg(self, theta):
+        return np.ones_like(theta)
 
     def r_of_theta(self, theta):
         return self.f * theta
@@ -33,13 +40,19 @@ class Equidistant(RadialLens):
         return r / self.f, r >= 0
 
 
+@register
 class Equisolid(RadialLens):
     """Equisolid-angle (equal-area) projection: ``r = 2 f sin(theta / 2)``."""
 
     name = "equisolid"
-    param_names = ("f",)
-    param_doc = _F_DOC
     max_fov_deg = 359.0
+    baseline = "r = 2 f sin(theta/2) (f + centre)"
+
+    def g(self, theta):
+        return 2 * np.sin(theta / 2)
+
+    def dg(self, theta):
+        return np.cos(theta / 2)
 
     def r_of_theta(self, theta):
         return 2.0 * self.f * np.sin(theta / 2.0)
@@ -49,13 +62,19 @@ class Equisolid(RadialLens):
         return 2.0 * ops.asin(s), s <= 1.0 + 1e-12
 
 
+@register
 class Stereographic(RadialLens):
     """Stereographic (conformal) projection: ``r = 2 f tan(theta / 2)``."""
 
     name = "stereographic"
-    param_names = ("f",)
-    param_doc = _F_DOC
     max_fov_deg = 359.0
+    baseline = "r = 2 f tan(theta/2) (f + centre)"
+
+    def g(self, theta):
+        return 2 * np.tan(theta / 2)
+
+    def dg(self, theta):
+        return 1.0 / np.cos(theta / 2) ** 2
 
     def r_of_theta(self, theta):
         return 2.0 * self.f * np.tan(theta / 2.0)
@@ -64,13 +83,23 @@ class Stereographic(RadialLens):
         return 2.0 * ops.atan2(r, 2.0 * self.f), r >= 0
 
 
+@register
 class Orthographic(RadialLens):
     """Orthographic (sine) projection: ``r = f sin(theta)``, at most 180 deg."""
 
     name = "orthographic"
-    param_names = ("f",)
-    param_doc = _F_DOC
     max_fov_deg = 180.0
+    baseline = "r = f sin(theta) (f + centre; at most 180 deg, rays beyond r = f clamp to 90 deg)"
+
+    def g(self, theta):
+        return np.sin(theta)
+
+    def dg(self, theta):
+        return np.cos(theta)
+
+    @classmethod
+    def _g_at(cls, theta):
+        return math.sin(min(theta, math.pi / 2))  # a wider circle is seen at 90 deg
 
     def r_of_theta(self, theta):
         return self.f * np.sin(theta)

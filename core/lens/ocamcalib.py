@@ -12,7 +12,8 @@ frame (x right = column, y down = row, z forward) the same ray is
 
 Parameters: ``ss`` (list a0, a1, ..., any length), affine ``c, d, e``.
 ``project`` inverts ``theta(rho) = atan2(rho, -ss(rho))`` exactly (safeguarded
-Newton), not through OCamCalib's approximate ``invpol``.
+Newton), not through OCamCalib's approximate ``invpol``; its Jacobians are
+analytic through that inverse (``d rho / d theta = 1 / theta'(rho)``).
 """
 from __future__ import annotations
 
@@ -20,32 +21,52 @@ import math
 
 import numpy as np
 
-from core.lens.base import LensModel, LensSpecError, horner, invert_monotonic
+from core.lens.base import (
+    LensModel,
+    LensSpecError,
+    Param,
+    fill_radius,
+    horner,
+    invert_monotonic,
+    monotonic_grid,
+    poly_derivative,
+    polar_jacobian,
+)
+from core.lens.registry import register
 
 
+@register
 class OCamCalib(LensModel):
     """OCamCalib polynomial model; ``ss`` coefficients in pixels, constant first."""
 
     name = "ocamcalib"
-    param_names = ("ss", "c", "d", "e")
-    param_doc = {"ss": "polynomial a0, a1, a2, ... of rho (px); a0 < 0",
-                 "c": "affine c", "d": "affine d", "e": "affine e"}
-    param_defaults = {"c": 1.0, "d": 0.0, "e": 0.0}
+    params_spec = (
+        Param("ss", "distortion", "polynomial a0, a1, a2, ... of rho (px); a0 < 0", size=True, r_power=1, r_step=-1),
+        Param("c", "distortion", "affine c", default=1.0),
+        Param("d", "distortion", "affine d", default=0.0),
+        Param("e", "distortion", "affine e", default=0.0),
+    )
     max_fov_deg = 360.0
-
-    def _coerce(self, key, value):
-        if key != "ss":
-            return super()._coerce(key, value)
-        try:
-            ss = [float(x) for x in value]
-        except (TypeError, ValueError):
-            raise LensSpecError(f"{self.name}: ss must be a list of numbers, got {value!r}")
-        if len(ss) < 2 or not all(math.isfinite(x) for x in ss):
-            raise LensSpecError(f"{self.name}: ss needs at least two finite coefficients")
-        return ss
 
     def theta_of_rho(self, rho):
         return np.arctan2(rho, -horner(self.ss, rho))
+
+    @classmethod
+    def initial(cls, image_size, circle, theta):
+        """``ss = [a0, 0, a2]`` with ``a0 = -0.62 R`` through the circle (as the preset)."""
+        cx, cy, R = circle
+        return cls(image_size, (cx, cy), cls.max_fov_deg, {"ss": cls._ss(R, theta)}, check=False)
+
+    @staticmethod
+    def _ss(R, t):
+        a0 = -0.62 * R
+        return [a0, 0.0, (-R / math.tan(t) - a0) / R**2]
+
+    @classmethod
+    def preset(cls, image_size, fov_deg, principal_point=None, R=None):
+        R = fill_radius(image_size) if R is None else R
+        return cls(image_size, principal_point, fov_deg,
+                   {"ss": cls._ss(R, math.radians(fov_deg) / 2.0), "c": 1.0, "d": 0.0, "e": 0.0})
 
     def _validate(self):
         super()._validate()
@@ -54,21 +75,21 @@ class OCamCalib(LensModel):
         det = self.c - self.d * self.e
         if abs(det) < 1e-12:
             raise LensSpecError(f"{self.name}: affine matrix [[c, d], [e, 1]] is singular")
+
+    def _reach(self, theta):
+        """A rho (px) where theta(rho) first reaches ``theta`` on the grid up to 4 image diagonals (or its end)."""
         w, h = self.image_size
-        rho = np.linspace(0.0, 4.0 * math.hypot(w, h), 200001)
-        th = self.theta_of_rho(rho)
-        reach = np.nonzero(th >= self.theta_max)[0]
-        if len(reach) == 0:
-            raise LensSpecError(
-                f"{self.name}: the model never reaches fov/2 = {self.fov_deg / 2:g} deg "
-                f"within rho <= {rho[-1]:.0f} px")
-        i = reach[0]
-        if np.any(np.diff(th[: i + 1]) <= 0):
-            j = np.nonzero(np.diff(th[: i + 1]) <= 0)[0][0]
-            raise LensSpecError(
-                f"{self.name}: theta(rho) is not monotonic inside the requested field of view "
-                f"(turns at rho = {rho[j]:.1f} px, theta = {math.degrees(th[j]):.2f} deg)")
-        self.rho_max = float(invert_monotonic(self.theta_of_rho, np.array(self.theta_max), 0.0, rho[i]))
+        rho = monotonic_grid(0.0, 4.0 * math.hypot(w, h))
+        reach = np.nonzero(self.theta_of_rho(rho) >= theta)[0]
+        return float(rho[reach[0]] if len(reach) else rho[-1])
+
+    def _radial_profile(self, theta_hi):
+        rho = monotonic_grid(0.0, self._reach(theta_hi))
+        return self.theta_of_rho(rho)[None], rho[None], np.ones((1, len(rho)), bool)
+
+    def _derive(self):
+        self.rho_max = float(invert_monotonic(self.theta_of_rho, np.array(self.theta_max), 0.0,
+                                              self._reach(self.theta_max))) if self.checked else np.inf
 
     @staticmethod
     def largest_monotonic_fov(ss, image_size, principal_point, c=1.0, d=0.0, e=0.0):
@@ -81,24 +102,45 @@ class OCamCalib(LensModel):
         det = c - d * e
         xp, yp = (dr - d * dc) / det, (-e * dr + c * dc) / det
         rmax = float(np.max(np.hypot(xp, yp)))
-        rho = np.linspace(0.0, rmax, 20001)
+        rho = monotonic_grid(0.0, rmax)
         th = np.arctan2(rho, -horner(list(ss), rho))
         inc = np.nonzero(np.diff(th) <= 0)[0]
         t = th[inc[0]] if len(inc) else th[-1]
         return float(np.floor(2 * math.degrees(t) * 100) / 100)
 
+    def _rho_of(self, dvec):
+        theta = np.arctan2(np.hypot(dvec[:, 0], dvec[:, 1]), dvec[:, 2])
+        return invert_monotonic(self.theta_of_rho, theta, 0.0, self.rho_max * (1 + 1e-9))
+
     def _project(self, dvec):
         # ray in OCamCalib's frame: (row, col, z) = (y, x, -z)
-        xo, yo, zo = dvec[:, 1], dvec[:, 0], -dvec[:, 2]
+        xo, yo = dvec[:, 1], dvec[:, 0]
         n = np.hypot(xo, yo)
-        theta = np.arctan2(n, -zo)
-        rho = invert_monotonic(self.theta_of_rho, theta, 0.0, self.rho_max * (1 + 1e-9))
+        rho = self._rho_of(dvec)
         safe = np.where(n > 0, n, 1.0)
         xp, yp = rho * xo / safe, rho * yo / safe
         dr = self.c * xp + self.d * yp
         dc = self.e * xp + yp
         cx, cy = self.principal_point
         return np.stack([cx + dc, cy + dr], 1), np.ones(len(dvec), bool)
+
+    def _project_jacobian(self, dvec):
+        rho = self._rho_of(dvec)
+        s, ds = horner(self.ss, rho), horner(poly_derivative(self.ss), rho)
+        q = rho * ds - s  # theta'(rho) (rho^2 + s^2)
+        m, J = polar_jacobian(dvec, rho, (rho * rho + s * s) / q)  # m = (yp, xp)
+        A = np.array([[1.0, self.e], [self.d, self.c]])  # (u - cx, v - cy) = A (yp, xp)
+        px = np.array(self.principal_point) + m @ A.T
+        cs = m / np.where(rho > 0, rho, 1.0)[:, None]
+        cs = np.where((rho > 0)[:, None], cs, [1.0, 0.0])
+        n = len(self.ss)
+        Jp = np.zeros((len(dvec), 2, n + 3))
+        for i in range(n):  # d rho / d a_i = -rho^(i+1) / (rho ss' - ss)
+            Jp[:, :, i] = (cs @ A.T) * (-(rho ** (i + 1)) / q)[:, None]
+        Jp[:, 1, n] = m[:, 1]      # dv/dc = xp
+        Jp[:, 1, n + 1] = m[:, 0]  # dv/dd = yp
+        Jp[:, 0, n + 2] = m[:, 1]  # du/de = xp
+        return px, A[None] @ J, Jp
 
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point
