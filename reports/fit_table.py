@@ -41,15 +41,6 @@ LENSES = ["equidistant", "equisolid", "stereographic", "kannala_brandt", "ucm", 
           "ocamcalib"]
 
 
-def family_of(solver):
-    """The lens family a registered solver fits."""
-    if solver.startswith("paper"):
-        return "paper_poly"
-    if solver == "opencv_checker":
-        return "kannala_brandt"
-    return solver.split("+")[0]
-
-
 def split_heldout(curves, every=4):
     """``(fit, held_out)`` curve sets: every ``every``-th curve is held out."""
     idx = np.arange(len(curves))
@@ -83,7 +74,7 @@ def run_table(sigma=0.1, size=1024, lenses=LENSES, solvers=None, seed=0, log=pri
         cs = from_truth(synthetic_room(true), sigma_px=sigma, seed=seed)
         fit_cs, held = split_heldout(cs)
         for s in solvers:
-            fam = family_of(s)
+            fam = registry.family_of(s)
             if (ln, fam) not in floors:
                 f = approximation_floor(true, *best_member(true, fam))
                 floors[(ln, fam)] = {k: f[k] for k in ("mean", "p95", "max")}

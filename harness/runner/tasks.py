@@ -37,7 +37,7 @@ from solvers.circle import to_grey
 from solvers.extract import draw_curves, extract_curves
 from solvers.floor import best_member
 from solvers.rac import rac_centre
-from solvers.registry import solve
+from solvers.registry import family_of, solve
 
 CIRCLE_METHODS = ("tangent", "robust", "rac")
 
@@ -148,11 +148,6 @@ def _json_cache(kind, key: dict, produce):
     return val
 
 
-def solver_family(solver: str) -> str:
-    base = solver.split("+")[0]
-    return "paper_poly" if base == "paper" else base
-
-
 def split_holdout(curves, frac, seed):
     """Deterministic split of the curves into fitted and held-out sets (family-stratified)."""
     n = len(curves)
@@ -198,7 +193,7 @@ def task_calibration(cfg):
         raise RuntimeError(f"solver returned no lens: {diag.get('reason')}")
     e = accuracy.angular_error(truth, est)
     ea = accuracy.angular_error(truth, est, align_rotation=True)
-    fam = solver_family(cfg["solver"])
+    fam = family_of(cfg["solver"])
     floor = _json_cache("floor", {"lens": truth.to_dict(), "family": fam},
                         lambda: {k: v for k, v in accuracy.approximation_floor(truth, *best_member(truth, fam)).items() if k != "lens"})
     out.update({
