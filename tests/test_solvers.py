@@ -270,3 +270,16 @@ def test_opencv_checker_on_truth_corners():
     e85 = angular_error(m, r.lens, max_field_deg=85.0)
     assert e85["mean"] < 5.0  # measured 2.5 arcmin below 85 deg (field notes: 3.0)
     assert r.diagnostics["reprojection_rms_px"] < 0.2  # measured 0.14 px for sigma 0.1 px
+
+
+def test_registry_entries_carry_their_family():
+    assert registry.family_of("paper+manhattan+fov") == "paper_poly"
+    assert registry.family_of("kannala_brandt+manhattan") == "kannala_brandt"
+    assert registry.family_of("opencv_checker") == "kannala_brandt"
+    assert all(e.family in lens.MODELS for e in registry.SOLVERS.values())
+    # the baselines are the models that declare a baseline line
+    assert {e.family for n, e in registry.SOLVERS.items() if not n.startswith(("paper", "opencv"))} == \
+        {n for n, c in lens.MODELS.items() if c.baseline}
+    with pytest.raises(UsageError, match="unknown solver"):
+        registry.family_of("fisheye9000")
+

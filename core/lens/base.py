@@ -725,8 +725,9 @@ class RadialLens(LensModel):
     """A radially symmetric model ``r = f g(theta)`` (pixels) with one focal length ``f``.
 
     Subclasses define :meth:`g` and :meth:`dg` (numpy) and :meth:`theta_of_r`
-    (any ops); the 2-D formulas, the initialiser, the preset and the
-    Jacobians are shared here.
+    (any ops), and :meth:`dg_dparams` if they add parameters after ``f``
+    (``params_spec`` must start with the focal length); the 2-D formulas,
+    the initialiser, the preset and the Jacobians are shared here.
     """
 
     params_spec = (focal(),)
@@ -770,12 +771,35 @@ class RadialLens(LensModel):
         v = cy + r * d[:, 1] / safe
         return np.stack([u, v], 1), np.isfinite(r)
 
+    def dg_dparams(self, theta):
+        """``d g / d p`` ``(N, P - 1)`` for the vector entries after ``f`` (none for the classical four).
+
+        This default is central differences; a subclass with more
+        parameters overrides it with the analytic form.
+        """
+        x = self.to_vector(1.0)
+        out = np.empty((len(theta), len(x) - 1))
+        for j in range(1, len(x)):
+            h = FD_STEP * max(abs(x[j]), 1e-3)
+            xa, xb = x.copy(), x.copy()
+            xa[j] += h
+            xb[j] -= h
+            ga = self.from_vector(xa, self.image_size, self.principal_point, 1.0).g(theta)
+            gb = self.from_vector(xb, self.image_size, self.principal_point, 1.0).g(theta)
+            out[:, j - 1] = (ga - gb) / (2 * h)
+        return out
+
     def _project_jacobian(self, d):
         theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
         g = self.g(theta)
         m, J = polar_jacobian(d, self.f * g, self.f * self.dg(theta))
         px = m + np.array(self.principal_point)
-        return px, J, (m / self.f)[:, :, None]
+        unit = azimuth(d)
+        Jp = np.empty((len(d), 2, len(self.params_spec)))
+        Jp[:, :, 0] = unit * g[:, None]  # d r / d f = g
+        if Jp.shape[2] > 1:
+            Jp[:, :, 1:] = unit[:, :, None] * (self.f * self.dg_dparams(theta))[:, None, :]
+        return px, J, Jp
 
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point
