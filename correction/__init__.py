@@ -5,17 +5,22 @@
 >>> m = lens.preset("equisolid", image_size=(512, 512))
 >>> v = view_at_scale(m, "perspective", 1.0, fov_deg=100)       # doctest: +SKIP
 >>> out, valid = correct(img, m, v, method="mipmap")             # doctest: +SKIP
+>>> out, valid = correct(img, m, kind="equirect", scale=0.5)    # doctest: +SKIP
+
+:func:`correct` is the one correction entry point (the CLI, the scale
+sweep and the harness's tasks all call it).
 
 * :mod:`.maps` — :func:`build_map` (float32 remap tables + validity, cached
-  per (lens, view)), :func:`magnification` (where the **output scale** is
-  defined), :func:`view_at_scale`, :func:`make_view`.
+  per (lens, view)), the map Jacobian (:func:`map_jacobian`,
+  :func:`jacobian_at`), :func:`magnification` (where the **output scale**
+  is defined), :func:`view_at_scale`, :func:`make_view`.
 * :mod:`.methods` — :data:`METHODS` and :func:`correct`: cv2.remap's four
   interpolators with float32 maps and with fixed-point maps (``*_fixed``),
   the antialiased ``mipmap`` whose footprint follows the map's Jacobian, and
   the brute-force ``supersample`` reference.
-* :mod:`.synthetic` — exact fisheye images and reference views of procedural
-  radiance over ray directions (for tests without a renderer).
-* :mod:`.cli` — ``python -m harness correct``.
+* :mod:`.synthetic` — the procedural renderer: exact fisheye images and
+  reference views of radiance over ray directions (tests and the analytic
+  sweep cases, without Mitsuba).
 """
 from correction.maps import (
            INVALID,
@@ -24,15 +29,19 @@ from correction.maps import (
            build_map,
            centre_magnification,
            clear_cache,
+           jacobian_at,
            magnification,
+           magnification_from_jacobian,
            make_view,
+           map_jacobian,
            natural_aspect,
            source_positions,
            view_at_scale,
 )
 from correction.methods import ANTIALIASED, METHODS, apply_map, correct, fixed_maps, footprint, mip_plan, prepare_image
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "magnification", "centre_magnification",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "jacobian_at", "magnification_from_jacobian",
+           "magnification", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache",
            "METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "footprint",
            "mip_plan"]

@@ -10,7 +10,10 @@ image rectangle ``[-0.5, w - 0.5] x [-0.5, h - 0.5]``) are marked invalid in
 image, so every interpolator with a constant border returns the border
 value there).
 
-The output scale is defined once, in :func:`magnification`.
+The map Jacobian is computed here only (:func:`map_jacobian` over a map's
+grid, :func:`jacobian_at` exactly at given output positions) and the output
+scale is defined once, in :func:`magnification_from_jacobian` (see
+:func:`magnification`).
 """
 from __future__ import annotations
 
@@ -73,7 +76,7 @@ class Map:
         (or the pixel itself is invalid).  Computed once and cached.
         """
         if "jacobian" not in self.extras:
-            self.extras["jacobian"] = _map_jacobian(self.map_x, self.map_y, self.valid)
+            self.extras["jacobian"] = map_jacobian(self.map_x, self.map_y, self.valid)
         return self.extras["jacobian"]
 
 
@@ -98,13 +101,44 @@ def _diff_axis(a, ok, axis):
     return np.where(ok, out, np.nan)
 
 
-def _map_jacobian(map_x, map_y, valid):
-    J = np.empty(map_x.shape + (2, 2), np.float32)
-    J[..., 0, 0] = _diff_axis(map_x, valid, 1)
-    J[..., 0, 1] = _diff_axis(map_x, valid, 0)
-    J[..., 1, 0] = _diff_axis(map_y, valid, 1)
-    J[..., 1, 1] = _diff_axis(map_y, valid, 0)
+def map_jacobian(map_x, map_y, valid=None) -> np.ndarray:
+    """The Jacobian of a remap table: ``(h, w, 2, 2)`` float32, ``J[..., i, j] = d src_i / d out_j``.
+
+    Parameters
+    ----------
+    map_x, map_y : (h, w) arrays
+        Source pixel coordinates of every output pixel.
+    valid : (h, w) bool, optional
+        Pixels whose map entries count (default: where both are finite).
+
+    Returns
+    -------
+    (h, w, 2, 2) float32
+        Source pixels per output pixel: central differences over one output
+        pixel where both neighbours are valid, one-sided where only one is,
+        NaN where none is (or the pixel itself is invalid).
+    """
+    if valid is None:
+        valid = np.isfinite(map_x) & np.isfinite(map_y)
+    J = np.empty(np.shape(map_x) + (2, 2), np.float32)
+    J[..., 0, 0] = _diff_axis(np.asarray(map_x), valid, 1)
+    J[..., 0, 1] = _diff_axis(np.asarray(map_x), valid, 0)
+    J[..., 1, 0] = _diff_axis(np.asarray(map_y), valid, 1)
+    J[..., 1, 1] = _diff_axis(np.asarray(map_y), valid, 0)
     return J
+
+
+def magnification_from_jacobian(J) -> np.ndarray:
+    """Local magnification ``1 / sqrt|det J|`` (output px per source px) of Jacobians ``(..., 2, 2)``.
+
+    The definition of output scale; see :func:`magnification`.  Returns
+    float64 of shape ``J.shape[:-2]``; NaN where ``J`` is NaN, ``inf`` where
+    it is singular.
+    """
+    J = np.asarray(J, np.float64)
+    det = np.abs(J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return 1.0 / np.sqrt(det)
 
 
 def source_positions(lens, view: View, u, v):
@@ -197,26 +231,36 @@ def magnification(lens, view: View) -> np.ndarray:
     output pixel (:meth:`Map.jacobian`), accurate to ~1e-4 relative; NaN at
     invalid pixels.
     """
-    J = build_map(lens, view).jacobian().astype(np.float64)
-    det = np.abs(J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return 1.0 / np.sqrt(det)
+    return magnification_from_jacobian(build_map(lens, view).jacobian())
+
+
+def jacobian_at(lens, view: View, u, v, delta: float = 1e-3) -> np.ndarray:
+    """Exact float64 map Jacobians ``(..., 2, 2)`` at output positions ``u, v`` (equal shapes).
+
+    Central differences of :func:`source_positions` with step ``delta``
+    output pixels (no float32 map involved); NaN where a probe is not seen.
+    """
+    u = np.asarray(u, np.float64)
+    v = np.asarray(v, np.float64)
+    du = np.stack([u + delta, u - delta, u, u])
+    dv = np.stack([v, v, v + delta, v - delta])
+    x, y, _ = source_positions(lens, view, du, dv)
+    J = np.empty(u.shape + (2, 2))
+    J[..., 0, 0] = (x[0] - x[1]) / (2 * delta)
+    J[..., 1, 0] = (y[0] - y[1]) / (2 * delta)
+    J[..., 0, 1] = (x[2] - x[3]) / (2 * delta)
+    J[..., 1, 1] = (y[2] - y[3]) / (2 * delta)
+    return J
 
 
 def centre_magnification(lens, view: View, delta: float = 1e-3) -> float:
     """:func:`magnification` at the view centre, from exact float64 differences of step ``delta``."""
     cx, cy = view.centre
-    u = np.array([cx + delta, cx - delta, cx, cx])
-    v = np.array([cy, cy, cy + delta, cy - delta])
-    x, y, ok = source_positions(lens, view, u, v)
-    if not np.all(ok):
+    J = jacobian_at(lens, view, cx, cy, delta)
+    if not np.all(np.isfinite(J)):
         raise UsageError(f"{view.kind} view: its centre is not seen by the lens (outside the field of view "
                          "or the image), so it has no scale; give an explicit size")
-    j00 = (x[0] - x[1]) / (2 * delta)
-    j10 = (y[0] - y[1]) / (2 * delta)
-    j01 = (x[2] - x[3]) / (2 * delta)
-    j11 = (y[2] - y[3]) / (2 * delta)
-    return 1.0 / math.sqrt(abs(j00 * j11 - j01 * j10))
+    return float(magnification_from_jacobian(J))
 
 
 def make_view(kind: str, width: int, height: int | None = None, **kw) -> View:
@@ -301,5 +345,6 @@ def view_at_scale(lens, kind: str, scale: float, aspect: float | None = None, **
     return make_view(kind, w, h, **view_kwargs)
 
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "magnification", "centre_magnification",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "magnification_from_jacobian",
+           "magnification", "jacobian_at", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache", "cache_key"]

@@ -54,7 +54,7 @@ import numpy as np
 
 from core.errors import UsageError
 from core.views import View
-from correction.maps import INVALID, Map, build_map, source_positions
+from correction.maps import INVALID, Map, build_map, source_positions, view_at_scale
 
 _CV_INTERP = {"nearest": cv2.INTER_NEAREST, "bilinear": cv2.INTER_LINEAR,
               "bicubic": cv2.INTER_CUBIC, "lanczos4": cv2.INTER_LANCZOS4}
@@ -488,40 +488,78 @@ def apply_map(img, m: Map, method: str = "bilinear", fill=0, *, lens=None, view=
     return _apply_supersample(img, lens, view, m, border, supersample)
 
 
-def correct(image, lens, view: View, method: str = "bilinear", fill=0, grey: bool = False, *,
-            lod_bias: float = 0.0, supersample: int | None = None, taps: int | None = None):
-    """Correct a fisheye ``image`` taken through ``lens`` into ``view``.
+def correct(image, lens, view: View | None = None, method: str = "bilinear", fill=0, grey: bool = False, *,
+            kind: str | None = None, scale: float | None = None, aspect: float | None = None,
+            lod_bias: float = 0.0, supersample: int | None = None, taps: int | None = None, **view_kwargs):
+    """Correct a fisheye ``image`` taken through ``lens`` into a view: the one correction entry point.
+
+    The output geometry is either ``view`` itself, or the view of ``kind`` at
+    output ``scale`` that :func:`correction.view_at_scale` picks (``aspect``
+    and ``view_kwargs`` — ``fov_deg``, ``vfov_deg``, ``yaw``, ``pitch``,
+    ``roll``, ``face`` — describe its extent).  The command line
+    (``python -m harness correct``), ``calibrate``'s corrected previews, the
+    scale sweep and the harness's correction tasks all correct through here.
 
     Parameters
     ----------
     image : (h, w) or (h, w, c) array
         The fisheye image, ``(w, h) == lens.image_size`` (BGR for colour).
     lens : core.lens.LensModel
-    view : core.views.View
+        The lens the image was taken through (true or recovered).
+    view : core.views.View, optional
         The output geometry; its size sets the output scale (see
-        :func:`correction.magnification`; :func:`view_at_scale` picks a
-        size for a scale).
+        :func:`correction.magnification`).  Give either ``view`` or
+        ``kind`` / ``scale`` / ``view_kwargs``, not both.
     method : str
         One of :data:`METHODS`.
     fill : scalar or per-channel sequence
         Value of pixels the lens does not see.
     grey : bool
         Convert BGR(A) to grey first (the paper's output).
+    kind : str, optional
+        Without ``view``: the view kind (:data:`correction.VIEW_KINDS`;
+        default ``perspective``).
+    scale : float, optional
+        Without ``view``: output pixels per fisheye pixel at the view centre
+        (default 1).
+    aspect : float, optional
+        Without ``view``: height / width (default
+        :func:`correction.natural_aspect` of the kind).
     lod_bias : float
         ``mipmap`` / ``aniso``: added to the level (positive = blurrier).
-    taps : int, optional
-        ``aniso`` only: taps along the major axis (default :func:`aniso_taps`).
     supersample : int, optional
         ``supersample`` only: sub-pixel grid size per axis.
+    taps : int, optional
+        ``aniso`` only: taps along the major axis (default :func:`aniso_taps`).
+    **view_kwargs
+        Without ``view``: the view's extent and orientation.
 
     Returns
     -------
     out : (H, W[, c]) array of the input dtype (float32 for other float dtypes)
+        The corrected view.
     valid : (H, W) bool
         :attr:`Map.valid` (False where ``out`` holds ``fill``).
+
+    Raises
+    ------
+    UsageError
+        An unknown method, an image that does not match the lens, both
+        ``view`` and a kind / scale / extent, or a scale
+        :func:`view_at_scale` rejects.
+
+    Examples
+    --------
+    >>> out, valid = correct(img, lens, kind="perspective", scale=2.0, fov_deg=100)   # doctest: +SKIP
+    >>> out, valid = correct(img, lens, make_view("equirect", 720, 360), "mipmap")    # doctest: +SKIP
     """
     if method not in METHODS:
         raise UsageError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    if view is None:
+        view = view_at_scale(lens, kind or "perspective", 1.0 if scale is None else scale, aspect=aspect,
+                             **view_kwargs)
+    elif kind is not None or scale is not None or aspect is not None or view_kwargs:
+        raise UsageError("give a view or its kind / scale / extent, not both")
     img = prepare_image(image, lens, grey)
     m = build_map(lens, view)
     out = apply_map(img, m, method, fill, lens=lens, view=view, lod_bias=lod_bias, supersample=supersample,

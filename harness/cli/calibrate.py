@@ -28,7 +28,7 @@ import numpy as np
 
 from core import lens as L
 from core.errors import UsageError
-from correction import correct, view_at_scale
+from correction import correct
 from solvers import registry
 from solvers.circle import circle_robust, circle_tangent
 from solvers.curves import CurveSet
@@ -199,11 +199,10 @@ def write_corrected(img, lens_model, out):
     src = img if img.dtype == np.uint8 else (np.clip(img.astype(np.float64) / np.iinfo(img.dtype).max, 0, 1) * 255
                                              if img.dtype.kind in "ui" else np.clip(img * 255, 0, 255)).astype(np.uint8)
     for kind, kw in views.items():
-        v = view_at_scale(lens_model, kind, 1.0, **kw)
-        o, _ = correct(src, lens_model, v, method="bilinear")
+        o, _ = correct(src, lens_model, kind=kind, scale=1.0, method="bilinear", **kw)
         path = os.path.join(out, f"corrected_{kind}.png")
         cv2.imwrite(path, np.asarray(o))
-        written[kind] = {"path": os.path.basename(path), "size": [int(v.width), int(v.height)]}
+        written[kind] = {"path": os.path.basename(path), "size": [int(o.shape[1]), int(o.shape[0])]}
     return written
 
 

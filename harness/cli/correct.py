@@ -8,8 +8,7 @@ import os
 from core.errors import UsageError
 from core.lens import load
 from core.views import CUBE_FACES
-from correction.maps import VIEW_KINDS, centre_magnification, make_view, view_at_scale
-from correction.methods import METHODS, correct
+from correction import METHODS, VIEW_KINDS, centre_magnification, correct, make_view, view_at_scale
 
 
 def _size(text):
