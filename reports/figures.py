@@ -1,13 +1,20 @@
 """Figures of the report (PNG, matplotlib Agg): angular error against field
-angle, image metrics against output scale, and the images tasks saved."""
+angle, image metrics against output scale (titles, log axes and ground-truth
+floors from :mod:`metrics.registry`), side-by-side crops of the images tasks
+saved, and frame-difference strips of corrected sequences.
+
+Records are task records (``kind``, ``status``, metrics); the records of
+:func:`harness.runner.sweep.run_scale_sweep` are of that form too.
+"""
 from __future__ import annotations
 
 import os
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
-from metrics.figures import crops_figure
+from metrics.registry import SCALE_FIGURES, metric
 
 
 def _plt():
@@ -15,6 +22,74 @@ def _plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def _save(fig, path) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``; return the path."""
+    plt = _plt()
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _crop(img, frac=0.25, centre=None):
+    a = np.asarray(img, float)
+    h, w = a.shape[:2]
+    ch, cw = max(8, int(h * frac)), max(8, int(w * frac))
+    cy, cx = centre if centre is not None else (h // 2, w // 2)
+    y0 = int(np.clip(cy - ch // 2, 0, max(0, h - ch)))
+    x0 = int(np.clip(cx - cw // 2, 0, max(0, w - cw)))
+    return a[y0:y0 + ch, x0:x0 + cw]
+
+
+def _show(ax, img, title, vmin=0.0, vmax=1.0, cmap="gray"):
+    a = np.asarray(img, float)
+    if a.ndim == 3 and a.shape[2] == 3:
+        ax.imshow(np.clip(a[..., ::-1], 0, 1), interpolation="nearest")  # BGR -> RGB
+    else:
+        ax.imshow(a if a.ndim == 2 else a[..., 0], cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest")
+    ax.set_title(title, fontsize=8)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def crops_figure(images: dict, path, title="", frac=0.25) -> Path:
+    """Side-by-side centre crops (``frac`` of each side) of ``{label: image}``, drawn pixel for pixel."""
+    plt = _plt()
+    n = len(images)
+    fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 2.9), dpi=120, squeeze=False)
+    for ax, (lab, img) in zip(axes[0], images.items()):
+        _show(ax, _crop(img, frac), lab)
+    fig.suptitle(title, fontsize=9)
+    return _save(fig, path)
+
+
+def flicker_strip(sequences: dict, path, title="", n=4, gain=None) -> Path:
+    """Rows of ``|f_t - f_{t-1}|`` (first ``n`` pairs) for ``{label: frames}``, one colour scale for all.
+
+    ``gain``: the colour scale's top (default: the 99th percentile of the
+    ground truth's differences, or of all, times 2).
+    """
+    plt = _plt()
+    diffs = {k: np.abs(np.diff(np.asarray(v, float), axis=0))[:n] for k, v in sequences.items() if v is not None}
+    diffs = {k: (d.mean(axis=3) if d.ndim == 4 else d) for k, d in diffs.items()}
+    if gain is None:
+        ref = diffs.get("ground truth", np.concatenate([d.ravel() for d in diffs.values()]))
+        gain = 2.0 * float(np.percentile(ref, 99)) or 1e-3
+    rows, cols = len(diffs), max(len(d) for d in diffs.values())
+    fig, axes = plt.subplots(rows, cols, figsize=(2.0 * cols, 2.1 * rows), dpi=110, squeeze=False)
+    for i, (lab, d) in enumerate(diffs.items()):
+        for j in range(cols):
+            ax = axes[i][j]
+            if j < len(d):
+                _show(ax, d[j], f"{lab} t={j + 1}" if j == 0 else f"t={j + 1}", 0.0, gain, "magma")
+            else:
+                ax.axis("off")
+    fig.suptitle(title or f"|f_t - f_(t-1)|, colour scale 0..{gain:.3g}", fontsize=9)
+    return _save(fig, path)
 
 
 def make_all(records, fig_dir) -> list[dict]:
@@ -94,23 +169,29 @@ def field_angle_figures(records, fig_dir):
     return [{"section": "calibration", "path": p, "title": "Angular error against field angle"}]
 
 
-def scale_figures(records, fig_dir):
-    """PSNR, SSIM, mosaic and flicker against scale, a curve per method; GT floor drawn."""
+def scale_figures(records, fig_dir, metrics=SCALE_FIGURES):
+    """Image metrics against scale, a curve per method, one figure per lens source.
+
+    Titles, log axes and the ground truth's value come from
+    :mod:`metrics.registry`: a floor measured per case (a record key, e.g.
+    ``mosaic_gt``) is drawn dashed per scale, a constant as a dashed line.
+    """
     plt = _plt()
-    specs = [("psnr", None, "PSNR (dB)"), ("ssim", None, "SSIM"), ("mosaic", "mosaic_gt", "mosaic index"),
-             ("flicker", None, "flicker (excess)"), ("mosaic_ratio", None, "mosaic / GT"),
-             ("flicker_ratio", None, "flicker ratio (÷ GT change)")]
     out = []
     for source in sorted({r.get("lens_source") for r in records}, key=str):
-        rs = [r for r in records if r.get("lens_source") == source]
-        fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), squeeze=False)
-        for ax, (m, floor, label) in zip(axes.ravel(), specs):
+        rs = [r for r in records if r.get("lens_source") == source and r.get("method") != "ground_truth"]
+        cols = 3
+        rows = int(np.ceil(len(metrics) / cols))
+        fig, axes = plt.subplots(rows, cols, figsize=(15, 3.75 * rows), squeeze=False)
+        for ax, m in zip(axes.ravel(), metrics):
+            spec = metric(m)
+            floor = spec.gt
             by = defaultdict(lambda: defaultdict(list))
             fl = defaultdict(list)
             for r in rs:
-                if isinstance(r.get(m), (int, float)):
+                if isinstance(r.get(m), (int, float)) and np.isfinite(r[m]):
                     by[r["method"]][r["scale"]].append(r[m])
-                if floor and isinstance(r.get(floor), (int, float)):
+                if isinstance(floor, str) and isinstance(r.get(floor), (int, float)) and np.isfinite(r[floor]):
                     fl[r["scale"]].append(r[floor])
             for method, d in sorted(by.items()):
                 s = sorted(d)
@@ -118,13 +199,18 @@ def scale_figures(records, fig_dir):
             if fl:
                 s = sorted(fl)
                 ax.plot(s, [np.mean(fl[x]) for x in s], "k--", lw=1.5, label="ground truth")
+            elif isinstance(floor, (int, float)):
+                ax.axhline(floor, color="k", ls="--", lw=1.2, label=f"ground truth ({floor:g})")
             if m.endswith("_ratio"):
-                ax.axhline(1.0, color="k", ls="--", lw=1.2, label="ground truth (1.0)")
                 ax.axhline(1.1, color="grey", ls=":", lw=1.0, label="goal 1.1")
             ax.set_xscale("log", base=2)
+            if spec.log and by:
+                ax.set_yscale("log")
             ax.set_xlabel("output scale (px per fisheye px at the view centre)")
-            ax.set_title(label, fontsize=10)
+            ax.set_title(spec.title or spec.label, fontsize=10)
             ax.grid(True, alpha=0.3)
+        for ax in axes.ravel()[len(metrics):]:
+            ax.axis("off")
         axes[0, 0].legend(fontsize=7)
         fig.suptitle(f"correction with the {source} lens", fontsize=11)
         fig.tight_layout()
@@ -133,3 +219,6 @@ def scale_figures(records, fig_dir):
         plt.close(fig)
         out.append({"section": "correction", "path": p, "title": f"Image metrics against scale ({source} lens)"})
     return out
+
+
+__all__ = ["make_all", "scale_figures", "field_angle_figures", "crop_figures", "crops_figure", "flicker_strip"]

@@ -10,6 +10,9 @@ A baseline (``reports/baseline/<suite>.json``) lists tracked metrics::
 A metric regresses when it is worse than ``value`` (by ``direction``) by
 more than ``max(tol_abs, tol_rel * |value|)``, or when no finished task
 matches its key.  Any failed task of the suite is a regression too.
+Which metrics are tracked (``GATED``), their direction and tolerances
+(``Metric.better``, ``tol_abs``, ``tol_rel``) come from
+:mod:`metrics.registry`.
 """
 from __future__ import annotations
 
@@ -19,14 +22,7 @@ import os
 
 import numpy as np
 
-#: metric -> (direction, tol_abs, tol_rel) for --update-baseline
-TRACKED = {
-    "calibration": {"mean_arcmin": ("lower", 0.25, 0.3), "p95_arcmin": ("lower", 0.5, 0.3),
-                    "centre_err_px": ("lower", 0.1, 0.3)},
-    "circle": {"centre_err_px": ("lower", 0.1, 0.3), "radius_err_px": ("lower", 0.1, 0.3)},
-    "correction": {"psnr": ("higher", 0.5, 0.0), "ssim": ("higher", 0.01, 0.0),
-                   "mosaic_ratio": ("lower", 0.05, 0.1), "flicker_ratio": ("lower", 0.05, 0.1)},
-}
+from metrics.registry import tracked
 
 KEY_FIELDS = {
     "calibration": ["kind", "scene", "lens", "lines", "noise_px", "solver"],
@@ -78,7 +74,7 @@ def make_baseline(records, suite: str) -> dict:
             continue
         kind = r["kind"]
         key = {k: r.get(k) for k in KEY_FIELDS.get(kind, ["kind"])}
-        for metric, (direction, ta, tr) in TRACKED.get(kind, {}).items():
+        for metric, (direction, ta, tr) in tracked(kind).items():
             ident = (json.dumps(key, sort_keys=True), metric)
             if ident in seen:
                 continue

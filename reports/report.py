@@ -5,8 +5,13 @@ Tables (each row averages the tasks that share its keys):
 * calibration accuracy per scene x lens x lines x noise x solver;
 * correction quality per lens source x method x scale, with the ground
   truth's own floor and the ratios to it (1.0 = as clean as the true render);
+* the best method per lens source and scale (lowest worse ratio, against the goal);
 * the image-circle / optical-centre methods compared;
 * failures, with their error text.
+
+Metric columns and their headers come from :mod:`metrics.registry`
+(``TABLES``, ``Metric.label``); so does the metric column order of
+results.csv.
 """
 from __future__ import annotations
 
@@ -16,62 +21,76 @@ import html
 import json
 import os
 
+from metrics.registry import METRICS, TABLES, labels
 from reports import figures as F
 from reports import tables
 
-CAL_KEYS = ["scene", "lens", "lines", "noise_px", "solver"]
-CAL_METRICS = ["centre_err_px", "mean_arcmin", "p95_arcmin", "max_arcmin", "mean_aligned_arcmin",
-               "residual_fit_arcmin", "residual_held_arcmin", "floor_arcmin", "solve_time_s"]
-CAL_HEADERS = ["scene", "lens", "lines", "σ px", "solver", "n", "fail", "centre err px", "mean ′", "p95 ′",
-               "max ′", "mean ′ (rot.-aligned)", "resid. fit ′", "resid. held-out ′", "floor ′", "time s"]
+#: per task kind: the grouping keys of its table and their headers (metric columns: ``metrics.registry.TABLES``)
+KEYS = {"calibration": (["scene", "lens", "lines", "noise_px", "solver"], ["scene", "lens", "lines", "σ px", "solver"]),
+        "correction": (["lens_source", "method", "scale"], ["lens", "method", "scale"]),
+        "circle": (["scene", "lens", "method"], ["scene", "lens", "method"])}
 
-COR_KEYS = ["lens_source", "method", "scale"]
-COR_METRICS = ["psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change",
-               "flicker_ratio"]
-COR_HEADERS = ["lens", "method", "scale", "n", "fail", "PSNR dB", "SSIM", "mosaic", "mosaic GT",
-               "mosaic ratio", "flicker", "GT frame change", "flicker ratio"]
 
-CIR_KEYS = ["scene", "lens", "method"]
-CIR_METRICS = ["centre_err_px", "radius_err_px", "method_time_s"]
-CIR_HEADERS = ["scene", "lens", "method", "n", "fail", "centre err px", "radius err px", "time s"]
+def _section(kind):
+    keys, key_headers = KEYS[kind]
+    metrics = list(TABLES[kind])
+    return keys, metrics, key_headers + ["n", "fail"] + labels(metrics)
+
 
 SECTIONS = [
-    ("Calibration accuracy", "calibration", CAL_KEYS, CAL_METRICS, CAL_HEADERS,
+    ("Calibration accuracy", "calibration", *_section("calibration"),
      "Angular error of the recovered lens against the true `unproject` over the true image circle "
      "(arcmin, ′); residuals are spherical distances of curve points to their fitted great circles on "
      "fitted and held-out lines; the floor is the best member of the solver's model family fitted "
      "directly to the true lens."),
-    ("Correction quality", "correction", COR_KEYS, COR_METRICS, COR_HEADERS,
+    ("Correction quality", "correction", *_section("correction"),
      "Scale = output pixels per fisheye pixel at the view centre. PSNR/SSIM against the ground-truth "
      "render of the same view and size; mosaic and flicker beside the ground truth's own values; "
      "ratios of 1.0 mean as clean as the true render."),
-    ("Image circle and optical centre", "circle", CIR_KEYS, CIR_METRICS, CIR_HEADERS,
+    ("Image circle and optical centre", "circle", *_section("circle"),
      "Centre and radius errors against the rendered lens's true image circle."),
 ]
+
+
+#: the resampling goal: a method meets it at a scale when both its ratios to the ground truth are at most this
+GOAL = 1.1
 
 
 def section_rows(records, kind, keys, metrics):
     return tables.group([r for r in records if r.get("kind") == kind], keys, metrics)
 
 
+def public(rec: dict) -> dict:
+    """A record without its in-memory entries (keys starting with ``_``: a sweep's kept images)."""
+    return {k: v for k, v in rec.items() if not k.startswith("_")}
+
+
 def flat_records(records):
-    """Records with list/dict values JSON-encoded (for CSV)."""
+    """Records with list/dict values JSON-encoded (for CSV), in-memory entries dropped."""
     out = []
     for r in records:
-        out.append({k: (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in r.items()})
+        out.append({k: (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in public(r).items()})
     return out
 
 
+def csv_columns(records) -> list[str]:
+    """Column order of results.csv: the other keys as first seen, then the registry's metrics in its order."""
+    seen = []
+    for r in records:
+        for k in r:
+            if k not in seen:
+                seen.append(k)
+    return [k for k in seen if k not in METRICS] + [k for k in METRICS if k in seen]
+
+
 def write_results(records, out_dir):
+    """results.json (every record) and results.csv (flat, :func:`csv_columns`) into ``out_dir``."""
+    os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "results.json.tmp"), "w") as fh:
-        json.dump(records, fh, indent=1, default=str)
+        json.dump([public(r) for r in records], fh, indent=1, default=str)
     os.replace(os.path.join(out_dir, "results.json.tmp"), os.path.join(out_dir, "results.json"))
     flat = flat_records(records)
-    cols = []
-    for r in flat:
-        for k in r:
-            if k not in cols:
-                cols.append(k)
+    cols = csv_columns(flat)
     with open(os.path.join(out_dir, "results.csv.tmp"), "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
@@ -119,6 +138,14 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         md += [f"## {sec_title}\n", blurb + "\n", tables.markdown(rows, keys + ["n", "failed"] + metrics, headers)]
         hparts += [f"<h2>{html.escape(sec_title)}</h2><p>{html.escape(blurb)}</p>",
                    tables.html_table(rows, keys + ["n", "failed"] + metrics, headers)]
+        if kind == "correction":
+            best = tables.best_per_scale(rows, goal=GOAL)
+            if best:
+                cap = f"Best method per lens source and scale: lowest of the worse ratio; goal: both ratios <= {GOAL:g}"
+                bcols = ["lens_source", "scale", "method", "mosaic_ratio", "flicker_ratio", "meets_goal"]
+                bhead = ["lens", "scale", "method", *labels(["mosaic_ratio", "flicker_ratio"]), "meets goal"]
+                md += [f"{cap}.\n", tables.markdown(best, bcols, bhead)]
+                hparts += [f"<p>{html.escape(cap)}.</p>", tables.html_table(best, bcols, bhead)]
         if compare is not None:
             crow = section_rows(compare, kind, keys, metrics)
             drows = delta_rows(rows, crow, keys, metrics)
@@ -190,4 +217,4 @@ th{{background:#eee}}td:first-child,th:first-child{{text-align:left}}figure{{mar
 figcaption{{font-size:13px;color:#555}}</style></head><body>
 """
 
-__all__ = ["write_report", "summary_text", "write_results", "SECTIONS"]
+__all__ = ["write_report", "summary_text", "write_results", "csv_columns", "public", "SECTIONS", "GOAL"]

@@ -61,6 +61,35 @@ def group(records, keys, metrics, agg="mean"):
     return rows
 
 
+def best_per_scale(rows, ratios=("mosaic_ratio", "flicker_ratio"), goal=1.1):
+    """Per (lens source, scale): the method whose worse ratio to the ground truth is lowest.
+
+    Parameters
+    ----------
+    rows : rows of :func:`group` by ``lens_source, method, scale`` (with the ``ratios``).
+    ratios : the ratio metrics compared (finite ones only; a row with none is skipped).
+    goal : ``meets_goal`` is True when the worse ratio is at most this.
+
+    Returns
+    -------
+    list of dict ``lens_source, scale, method, worst, meets_goal`` and the ratios,
+    sorted by lens source then scale; the ``ground_truth`` rows of a sweep do not compete.
+    """
+    best = {}
+    for r in rows:
+        if r.get("method") == "ground_truth":
+            continue
+        vals = [r.get(k) for k in ratios if _num(r.get(k))]
+        if not vals:
+            continue
+        worst = max(vals)
+        k = (r.get("lens_source"), r.get("scale"))
+        if k not in best or worst < best[k]["worst"]:
+            best[k] = {"lens_source": k[0], "scale": k[1], "method": r.get("method"), "worst": worst,
+                       "meets_goal": worst <= goal, **{x: r.get(x) for x in ratios}}
+    return [best[k] for k in sorted(best, key=lambda t: tuple(_sortkey(x) for x in t))]
+
+
 def _sortkey(x):
     if isinstance(x, (int, float)):
         return (0, x, "")
