@@ -7,10 +7,7 @@ half-pixel shift between them dominates every full-reference score.
 Images are float arrays in ``[0, 1]``, grey ``(h, w)`` or colour
 ``(h, w, c)``.  ``valid`` is an optional ``(h, w)`` boolean mask (pixels the
 correction could fill and the reference covers); non-finite pixels of either
-image are treated as invalid too.
-
-``mosaic_index`` lives in :mod:`metrics.mosaic` and is re-exported
-here so that the three single-image metrics come from one place.
+image are treated as invalid too.  The mosaic index is :mod:`metrics.mosaic`.
 """
 from __future__ import annotations
 
@@ -18,8 +15,6 @@ import math
 
 import cv2
 import numpy as np
-
-from metrics.mosaic import mosaic_index as _mosaic_index
 
 #: SSIM constants of Wang et al. 2004: K1, K2, Gaussian window size and sigma.
 SSIM_K1, SSIM_K2, SSIM_WIN, SSIM_SIGMA = 0.01, 0.03, 11, 1.5
@@ -119,10 +114,4 @@ def ssim(a, b, valid=None, peak=1.0) -> float:
     return float(np.mean(ssim_map(a, b, peak)[inner]))
 
 
-def mosaic_index(img, magnification_map, valid=None, **kw) -> float:
-    """The mosaic (blockiness) index; see :func:`metrics.mosaic.mosaic_index`."""
-
-    return _mosaic_index(img, magnification_map, valid, **kw)
-
-
-__all__ = ["psnr", "ssim", "ssim_map", "mosaic_index", "as_float_image", "joint_valid"]
+__all__ = ["psnr", "ssim", "ssim_map", "as_float_image", "joint_valid"]

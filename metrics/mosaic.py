@@ -30,7 +30,10 @@ differences elsewhere — in a bounded form::
 
 Only pairs whose two pixels are valid and have magnification ``>=
 min_magnification`` (default 1: blocks at least one output pixel across)
-enter; below that no block can be seen and the index is ``nan``.
+enter; below that no block can be seen and the index is ``nan``.  The
+magnification is an input, computed by the caller from the map's Jacobian
+(``correction.magnification`` is its one definition), so that scoring
+needs nothing from the correction package.
 
 The cell edges are those of nearest-neighbour sampling (half-integer source
 coordinates).  A bilinear interpolant has kinks (gradient jumps) at integer
@@ -42,27 +45,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def magnification_from_map(map_x, map_y) -> np.ndarray:
-    """Local linear magnification ``1 / sqrt|det J|`` (output px per source px).
-
-    ``J = d(map_x, map_y) / d(u, v)`` by central differences
-    (``np.gradient``); ``nan`` where the map (or a neighbour) is not finite.
-    """
-    mx = np.asarray(map_x, np.float64)
-    my = np.asarray(map_y, np.float64)
-    if mx.shape != my.shape or mx.ndim != 2:
-        raise ValueError(f"map_x and map_y must be equal 2-D arrays, got {mx.shape} and {my.shape}")
-    if min(mx.shape) < 2:
-        raise ValueError("the map must be at least 2x2 to take its Jacobian")
-    xv, xu = np.gradient(mx)
-    yv, yu = np.gradient(my)
-    det = np.abs(xu * yv - xv * yu)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        m = 1.0 / np.sqrt(det)
-    m[~np.isfinite(m)] = np.nan
-    return m
-
-
 def _split_map(source_map):
     """``(map_x, map_y)`` from a pair or an ``(h, w, 2)`` array."""
     if isinstance(source_map, (tuple, list)) and len(source_map) >= 2:
@@ -70,29 +52,24 @@ def _split_map(source_map):
     a = np.asarray(source_map, np.float64)
     if a.ndim == 3 and a.shape[2] == 2:
         return a[:, :, 0], a[:, :, 1]
-    raise ValueError("source_map must be (map_x, map_y) or an (h, w, 2) array")
+    raise ValueError("source_map must be (map_x, map_y) or an (h, w, 2) array: the fisheye positions the "
+                     "correction sampled, which place the blocks")
 
 
-def _is_map(x) -> bool:
-    if isinstance(x, (tuple, list)):
-        return len(x) >= 2
-    a = np.asarray(x)
-    return a.ndim == 3 and a.shape[2] == 2
-
-
-def mosaic_details(img, magnification_map, valid=None, *, source_map=None,
-                   min_magnification=1.0, min_pairs=50) -> dict:
+def mosaic_details(img, source_map, magnification, valid=None, *, min_magnification=1.0, min_pairs=50) -> dict:
     """The mosaic index with its ingredients (see the module docstring).
 
     Parameters
     ----------
     img : array ``(h, w)`` or ``(h, w, c)``, floats in [0, 1].
-    magnification_map : ``(h, w)`` local magnification, or the source map
-        itself (``(map_x, map_y)`` or ``(h, w, 2)``), from which both the
-        magnification and the cells are taken.
+    source_map : ``(map_x, map_y)`` or an ``(h, w, 2)`` array
+        Fisheye pixel coordinates sampled by each output pixel (they place
+        the blocks).
+    magnification : ``(h, w)`` array
+        Local magnification of the map, output px per source px (the
+        caller's: ``correction.magnification(lens, view)`` defines it; NaN
+        pixels are left out).
     valid : optional ``(h, w)`` bool mask.
-    source_map : ``(map_x, map_y)``, fisheye pixel coordinates sampled by
-        each output pixel; required unless ``magnification_map`` is the map.
     min_magnification : pairs with a pixel below this magnification are left out.
     min_pairs : fewer eligible pairs (or no boundary / no interior pair) gives ``nan``.
 
@@ -102,34 +79,22 @@ def mosaic_details(img, magnification_map, valid=None, *, source_map=None,
     ``ceiling`` (``1 / f_b``, the value of pure nearest neighbour) and
     ``median_magnification`` over the eligible pixels.
     """
-    if source_map is None:
-        if not _is_map(magnification_map):
-            raise ValueError("mosaic_index needs the block positions: pass source_map=(map_x, map_y) "
-                             "(the map the correction sampled with), or the map as magnification_map")
-        source_map = magnification_map
-        magnification_map = None
     mx, my = _split_map(source_map)
     a = np.asarray(img, np.float64)
     if a.ndim == 2:
         a = a[:, :, None]
     if a.shape[:2] != mx.shape or mx.shape != my.shape:
         raise ValueError(f"image {a.shape[:2]} and map {mx.shape}/{my.shape} differ in size")
+    mag = np.asarray(magnification, np.float64)
+    if mag.shape != mx.shape:
+        raise ValueError(f"magnification {mag.shape} and image {mx.shape} differ in size")
+
+    ok = np.all(np.isfinite(a), axis=2) & np.isfinite(mx) & np.isfinite(my) & np.isfinite(mag)
     if valid is not None:
         v = np.asarray(valid, bool)
         if v.shape != mx.shape:
             raise ValueError(f"valid {v.shape} and map {mx.shape} differ in size")
-        mx = np.where(v, mx, np.nan)
-        my = np.where(v, my, np.nan)
-    if magnification_map is None:
-        mag = magnification_from_map(mx, my)
-    else:
-        mag = np.asarray(magnification_map, np.float64)
-    if mag.shape != mx.shape:
-        raise ValueError(f"magnification map {mag.shape} and image {mx.shape} differ in size")
-
-    ok = np.all(np.isfinite(a), axis=2) & np.isfinite(mx) & np.isfinite(my) & np.isfinite(mag)
-    if valid is not None:
-        ok &= np.asarray(valid, bool)
+        ok &= v
     ok &= mag >= min_magnification
     cx = np.floor(np.where(ok, mx, 0.0) + 0.5)
     cy = np.floor(np.where(ok, my, 0.0) + 0.5)
@@ -156,16 +121,15 @@ def mosaic_details(img, magnification_map, valid=None, *, source_map=None,
     return out
 
 
-def mosaic_index(img, magnification_map, valid=None, *, source_map=None,
-                 min_magnification=1.0, min_pairs=50) -> float:
+def mosaic_index(img, source_map, magnification, valid=None, *, min_magnification=1.0, min_pairs=50) -> float:
     """Mosaic index ``M = mean_boundary |dI| / mean_all |dI|`` (module docstring).
 
     1 = no preference for the source-pixel edges (the ground truth's floor is
     close to 1); nearest neighbour gives about the magnification.  ``nan``
     where nothing is magnified.  Arguments as :func:`mosaic_details`.
     """
-    return mosaic_details(img, magnification_map, valid, source_map=source_map,
-                          min_magnification=min_magnification, min_pairs=min_pairs)["index"]
+    return mosaic_details(img, source_map, magnification, valid, min_magnification=min_magnification,
+                          min_pairs=min_pairs)["index"]
 
 
-__all__ = ["mosaic_index", "mosaic_details", "magnification_from_map"]
+__all__ = ["mosaic_index", "mosaic_details"]

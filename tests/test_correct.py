@@ -28,6 +28,9 @@ from correction import (
 )
 from correction import synthetic as S
 from correction.methods import _apply_mipmap, _border, mip_plan
+from metrics.image import psnr
+
+from .conftest import DATA
 
 ZOO = [n for n in L.MODELS if n != "orthographic"]  # orthographic stops at 180 deg; tested at 170 below
 
@@ -99,6 +102,47 @@ def test_view_at_scale(kind, kw, scale):
     v = view_at_scale(m, kind, scale, **kw)
     got = centre_magnification(m, v)
     assert abs(got / scale - 1) <= 0.5 / v.width + 0.5 / v.height  # rounding of the size only
+
+
+def test_correct_at_a_scale_is_the_view_at_that_scale():
+    """The one entry point: ``kind`` / ``scale`` / extent give exactly the view_at_scale correction."""
+    m = _lens("equisolid")
+    img = np.random.default_rng(0).random((256, 256)).astype(np.float32)
+    v = view_at_scale(m, "equirect", 0.5, fov_deg=150.0, vfov_deg=90.0)
+    out, ok = correct(img, m, kind="equirect", scale=0.5, method="mipmap", fov_deg=150.0, vfov_deg=90.0)
+    ref, ref_ok = correct(img, m, v, "mipmap")
+    assert out.shape == (v.height, v.width) and np.array_equal(out, ref) and np.array_equal(ok, ref_ok)
+    assert correct(img, m)[0].shape == view_at_scale(m, "perspective", 1.0).size[::-1]   # defaults
+    with pytest.raises(UsageError, match="not both"):
+        correct(img, m, v, scale=2.0)
+    with pytest.raises(UsageError, match="not both"):
+        correct(img, m, v, fov_deg=90.0)
+
+
+def test_procedural_renderer_reproduces_both_old_renderers():
+    """One renderer (float64) gives what the two it replaced gave, stored in tests/data before the merge:
+    the scale sweep's (float64, bit for bit) and correction.synthetic's (float32, bit for bit once cast)."""
+    g = np.load(DATA / "procedural_golden.npz")
+    lens = L.preset("equisolid", image_size=(48, 40))
+    pv = PerspectiveView(40, 30, fov_deg=80.0, yaw=10.0)
+    ev = EquirectView(36, 18, fov_deg=200.0, vfov_deg=100.0)
+    P = S.ProceduralScene
+    tex = S.smooth_texture(seed=3)
+    gc = S.great_circles([[1, 0, 0.2], [0, 1, -0.1], [0.3, 0.3, 1]], 0.05, separate=True)
+    sweep_old = {"sweep_fisheye_zone": S.render_fisheye(P("zoneplate", k=8).posed(), lens, 3)[0],
+                 "sweep_fisheye_lines": S.render_fisheye(P("lines", period=0.2).posed(), lens, 2)[0],
+                 "sweep_view_check": S.render_view(P("checker", period=0.15).posed(), pv, 2),
+                 "sweep_view_check_equirect": S.render_view(P("checker", period=0.15).posed(), ev, 2)}
+    img, cov = S.render_fisheye(tex, lens, ss=3)
+    synth_old = {"synth_fisheye_tex": img, "synth_fisheye_gc": S.render_fisheye(gc, lens, ss=2)[0],
+                 "synth_view_tex": S.render_view(tex, pv, ss=3), "synth_view_gc_equirect": S.render_view(gc, ev, ss=2)}
+    for k, v in sweep_old.items():
+        assert v.dtype == np.float64 and np.array_equal(v, g[k]), k
+    for k, v in synth_old.items():
+        assert v.dtype == np.float64 and np.array_equal(v.astype(np.float32), g[k]), k
+        assert np.abs(v - g[k]).max() < 1e-7, k          # float32 rounding only (measured 3.0e-8)
+    assert np.array_equal(cov, g["synth_fisheye_tex_cov"])
+    assert cov.min() == 0.0 and cov.max() == 1.0 and ((cov > 0) & (cov < 1)).any()   # black corners, a partial rim
 
 
 def test_view_at_scale_rejects():
@@ -214,7 +258,7 @@ def test_psnr_against_direct_view_at_1x(texture_case):
     for meth in ("nearest", "bilinear", "bicubic", "lanczos4", "mipmap", "bilinear_fixed"):
         out, ok = correct(fish, m, v, meth)
         assert ok.all()
-        got[meth] = S.psnr(out, ref)
+        got[meth] = psnr(out, ref)
     # measured (304x304 view): nearest 30.9, bilinear 38.9, bicubic 47.7, lanczos4 48.7, mipmap 38.9,
     # bilinear_fixed 38.9 dB (supersample 38.4; uint8 fisheye + bilinear 38.9)
     assert got["bilinear"] > 37.5
@@ -223,7 +267,7 @@ def test_psnr_against_direct_view_at_1x(texture_case):
     assert got["mipmap"] > 37.5 and got["bilinear_fixed"] > 37.5
     # the wrong lens (another family with the same image circle) is far worse
     wrong = L.preset("equidistant", (384, 384))
-    assert S.psnr(correct(fish, wrong, v, "bilinear")[0], ref) < got["bilinear"] - 10  # measured 13.7 dB
+    assert psnr(correct(fish, wrong, v, "bilinear")[0], ref) < got["bilinear"] - 10  # measured 13.7 dB
 
 
 def _band_lines(view, segs, sigma_px):
@@ -356,7 +400,7 @@ def test_psnr_against_mitsuba_reference_view(tmp_path):
     rv = render.render_view("room", v, lens=m, spp=64, seed=0, out_dir=tmp_path / "v", use_cache=False)
     fish = cv2.imread(str(rf["image.png"]), cv2.IMREAD_UNCHANGED).astype(np.float32) / 65535
     ref = cv2.imread(str(rv["image.png"]), cv2.IMREAD_UNCHANGED).astype(np.float32) / 65535
-    got = {k: S.psnr(correct(fish, m, v, k)[0], ref) for k in ("nearest", "bilinear", "bicubic", "mipmap")}
+    got = {k: psnr(correct(fish, m, v, k)[0], ref) for k in ("nearest", "bilinear", "bicubic", "mipmap")}
     # measured: nearest 19.3, bilinear 22.5, bicubic 25.7, mipmap 22.5 dB (sharp 2 px lines at 256^2: the
     # fisheye's own pixel filter plus the interpolator's blur dominate)
     assert got["bilinear"] > 21.5 and got["mipmap"] > 21.5
@@ -367,8 +411,8 @@ def test_psnr_against_mitsuba_reference_view(tmp_path):
         x, y, ok = source_positions(m, v, u, vv)
         sh = cv2.remap(fish, np.where(ok, x, INVALID).astype(np.float32),
                        np.where(ok, y, INVALID).astype(np.float32), cv2.INTER_CUBIC)
-        assert S.psnr(sh, ref) < got["bicubic"] - 1.5   # measured 23.3-23.6 vs 25.7 dB
-    assert S.psnr(correct(fish, L.preset("equidistant", (256, 256)), v)[0], ref) < 10  # wrong lens: 7.3 dB
+        assert psnr(sh, ref) < got["bicubic"] - 1.5   # measured 23.3-23.6 vs 25.7 dB
+    assert psnr(correct(fish, L.preset("equidistant", (256, 256)), v)[0], ref) < 10  # wrong lens: 7.3 dB
 
 
 # -- every model, every view kind, against the analytic reference ----------------
@@ -393,7 +437,7 @@ def test_every_model_every_view_psnr(name):
         d, _ = v.rays()
         inner = ok & (np.arccos(np.clip(d[..., 2], -1, 1)) < m.theta_max - 0.03) & (magnification(m, v) <= 2)
         assert inner.mean() > 0.3
-        got[kind] = S.psnr(out, ref, inner)
+        got[kind] = psnr(out, ref, inner)
     print(name, {k: round(float(p), 1) for k, p in got.items()})
     # measured: equisolid 32.0 / 32.6 / 33.3 / 34.8 dB (perspective / equirect / cylindrical / cubemap),
     # orthographic 35.3 / 31.8 / 33.6 / 38.4; every model's minimum >= 30.5

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from correction import magnification_from_jacobian, map_jacobian
 from metrics.flicker import flicker_index, tof
-from metrics.image import mosaic_index, psnr, ssim
-from metrics.mosaic import magnification_from_map, mosaic_details
+from metrics.image import psnr, ssim
+from metrics.mosaic import mosaic_details, mosaic_index
 
 
 def _rng(seed=0):
@@ -76,14 +77,20 @@ def _upscale_map(n, m):
     return mx.astype(np.float32), my.astype(np.float32)
 
 
+def _mag(mx, my):
+    """The map's magnification, as the caller of the metric computes it (correction's one definition)."""
+    return magnification_from_jacobian(map_jacobian(mx, my))
+
+
 @pytest.mark.parametrize("m", [2, 4, 8])
 def test_mosaic_of_integer_upscale(m):
     src = _rng(3).uniform(0, 1, (24, 24)).astype(np.float32)
     mx, my = _upscale_map(24, m)
-    assert np.nanmedian(magnification_from_map(mx, my)) == pytest.approx(m, rel=1e-5)
+    mag = _mag(mx, my)
+    assert np.nanmedian(mag) == pytest.approx(m, rel=1e-5)
     near = cv2.remap(src, mx, my, cv2.INTER_NEAREST)
     lin = cv2.remap(src, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
-    d = mosaic_details(near, (mx, my))
+    d = mosaic_details(near, (mx, my), mag)
     # nearest: all change on the cell edges, (n - 1) of every row's (n m - 1) pairs -> index = 1 / that
     fb = 23 / (24 * m - 1)
     assert d["boundary_fraction"] == pytest.approx(fb, rel=1e-9)
@@ -91,7 +98,7 @@ def test_mosaic_of_integer_upscale(m):
     # bilinear of white noise: a little grid-locked structure (its kinks sit at integer source
     # positions, where neighbouring slopes of white noise partly cancel; 1D theory 4/3 at m = 2,
     # 8/7 at m = 4), far below nearest.  Measured 1.33 / 1.17 / 1.10 for m = 2 / 4 / 8.
-    b = mosaic_index(lin, (mx, my))
+    b = mosaic_index(lin, (mx, my), mag)
     assert 1.0 < b < 1.0 + 1.0 / m
     assert b < 0.7 * d["index"]
 
@@ -101,17 +108,21 @@ def test_mosaic_of_grid_independent_image_is_one():
     rng = _rng(4)
     big = cv2.resize(rng.uniform(0, 1, (37, 37)), (192, 192), interpolation=cv2.INTER_CUBIC)
     mx, my = _upscale_map(24, 8)
-    v = mosaic_index(big, (mx, my))
+    v = mosaic_index(big, (mx, my), _mag(mx, my))
     assert abs(v - 1.0) < 0.1            # measured 1.00
 
 
 def test_mosaic_needs_block_positions_and_magnification():
     img = np.zeros((16, 16))
     with pytest.raises(ValueError, match="source_map"):
-        mosaic_index(img, np.full((16, 16), 4.0))
+        mosaic_index(img, np.full((16, 16), 4.0), np.full((16, 16), 4.0))
     mx, my = _upscale_map(16, 1)        # magnification 1 ...
     mx, my = mx * 2, my * 2             # ... halved: minification, no block can be seen
-    assert math.isnan(mosaic_index(np.random.default_rng(0).uniform(size=(16, 16)), (mx, my)))
+    mag = _mag(mx, my)
+    assert np.allclose(mag, 0.5)
+    assert math.isnan(mosaic_index(np.random.default_rng(0).uniform(size=(16, 16)), (mx, my), mag))
+    with pytest.raises(ValueError, match="magnification"):
+        mosaic_index(img, (mx, my), np.ones((8, 8)))
 
 
 # -- flicker ------------------------------------------------------------------------------------

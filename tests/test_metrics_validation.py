@@ -13,12 +13,15 @@ import pytest
 
 from core import lens as L
 from correction import view_at_scale
+from correction.synthetic import ProceduralScene
 from harness.runner import sweep as S
 from metrics.flicker import flicker_index, flicker_index_matched
 
+from .sweep_cases import analytic_case
+
 LENS = L.preset("equidistant", image_size=(128, 128))
-ZONE = S.ProceduralScene("zoneplate", k=10).posed()
-CHECK = S.ProceduralScene("checker", period=0.15).posed()
+ZONE = ProceduralScene("zoneplate", k=10).posed()
+CHECK = ProceduralScene("checker", period=0.15).posed()
 
 
 def _by(recs):
@@ -28,7 +31,7 @@ def _by(recs):
 @pytest.fixture(scope="module")
 def still():
     """Mosaic / PSNR sweep at magnifying scales (no sequences)."""
-    cases = [S.analytic_case("zone", LENS, ZONE, n_frames=0), S.analytic_case("check", LENS, CHECK, n_frames=0)]
+    cases = [analytic_case("zone", LENS, ZONE, n_frames=0), analytic_case("check", LENS, CHECK, n_frames=0)]
     recs = S.run_scale_sweep(cases, (1, 2, 4, 8), ("nearest", "bilinear", "lanczos4"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -37,7 +40,7 @@ def still():
 @pytest.fixture(scope="module")
 def motion():
     """Flicker under camera motion (0.1 fisheye px per frame at the centre, 8 frames)."""
-    case = S.analytic_case("zone", LENS, ZONE, n_frames=8, step_px=0.1)
+    case = analytic_case("zone", LENS, ZONE, n_frames=8, step_px=0.1)
     recs = S.run_scale_sweep([case], (0.25, 0.5, 1), ("nearest", "bilinear", "bilinear_fixed"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -46,7 +49,7 @@ def motion():
 @pytest.fixture(scope="module")
 def pan():
     """Flicker under a sub-pixel view pan (0.01 fisheye px per frame, 10 frames) at scale 1."""
-    case = S.analytic_case("zone", LENS, ZONE, n_frames=0, pan_frames=10, pan_step_px=0.01)
+    case = analytic_case("zone", LENS, ZONE, n_frames=0, pan_frames=10, pan_step_px=0.01)
     recs = S.run_scale_sweep([case], (1,), ("bilinear", "bilinear_fixed", "nearest"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -82,7 +85,7 @@ def test_psnr_orders_methods_on_band_limited_scene(still):
 
 def test_half_pixel_centre_error_dominates_psnr():
     """The same correction with the principal point off by half a pixel (the w/2 vs (w-1)/2 trap)."""
-    case = S.analytic_case("zone", LENS, ZONE, n_frames=0)
+    case = analytic_case("zone", LENS, ZONE, n_frames=0)
     shifted = LENS.with_params(principal_point=(64.0, 64.0))   # true (63.5, 63.5)
     case.recovered = {"half_pixel": shifted}
     recs = S.run_scale_sweep([case], (1,), ("lanczos4",), progress=False)
@@ -130,7 +133,7 @@ def test_excess_formula_charges_static_blur_on_hard_edges_and_the_matched_varian
 
     out = {}
     for name, scene in (("check", CHECK), ("zone", ZONE)):
-        case = S.analytic_case(name, LENS, scene, n_frames=8, step_px=0.1)
+        case = analytic_case(name, LENS, scene, n_frames=8, step_px=0.1)
         v = view_at_scale(LENS, "perspective", 4, fov_deg=90)
         gt = case.reference_sequence(v)
         blurred = np.stack([cv2.GaussianBlur(f, (0, 0), 2.0) for f in gt])

@@ -1,28 +1,39 @@
-"""The scale sweep: records, failures recorded, outputs and figures; the full sweep (slow)."""
+"""The scale sweep: records, failures recorded, only the sources asked for, outputs and figures
+through the reports; the full sweep (slow)."""
+import csv
 import json
-import math
 
 import numpy as np
 import pytest
 
 from core import lens as L
+from correction.synthetic import ProceduralScene
 from harness.runner import sweep as S
-from metrics import figures as F
+from metrics.registry import METRICS
+from reports import figures as F
+from reports import tables
+from reports.report import write_report
+
+from .sweep_cases import analytic_case, default_cases
 
 LENS = L.preset("equisolid", image_size=(96, 96))
-ZONE = S.ProceduralScene("zoneplate", k=8).posed()
+ZONE = ProceduralScene("zoneplate", k=8).posed()
 
-KEYS = {"case", "lens_source", "method", "scale", "width", "height", "psnr", "ssim", "mosaic", "mosaic_gt",
-        "mosaic_ratio", "flicker", "flicker_gt_change", "flicker_ratio", "pan_flicker_ratio", "seconds", "error"}
+KEYS = {"kind", "status", "case", "lens_source", "method", "scale", "width", "height", "psnr", "ssim", "mosaic",
+        "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change", "flicker_ratio", "pan_flicker_ratio", "seconds",
+        "error"}
+COR_KEYS = ["lens_source", "method", "scale"]
 
 
 @pytest.fixture(scope="module")
-def small():
-    case = S.analytic_case("zone", LENS, ZONE, n_frames=4, step_px=0.2, pan_frames=3, pan_step_px=0.05,
-                           recovered={"f+3%": LENS.with_params(f=LENS.params["f"] * 1.03)})
-    recs = S.run_scale_sweep([case], (0.25, 4), ("nearest", "bilinear", "mipmap"), progress=False,
-                             keep_images=True)
-    return recs
+def case():
+    return analytic_case("zone", LENS, ZONE, n_frames=4, step_px=0.2, pan_frames=3, pan_step_px=0.05,
+                         recovered={"f+3%": LENS.with_params(f=LENS.params["f"] * 1.03)})
+
+
+@pytest.fixture(scope="module")
+def small(case):
+    return S.run_scale_sweep([case], (0.25, 4), ("nearest", "bilinear", "mipmap"), progress=False, keep_images=True)
 
 
 def test_one_record_per_case_source_method_scale(small):
@@ -35,6 +46,7 @@ def test_one_record_per_case_source_method_scale(small):
     for r in small:
         assert KEYS <= set(r), KEYS - set(r)
         assert r["width"] == r["height"] and r["width"] > 0
+        assert r["kind"] == "correction" and r["status"] == "ok"
 
 
 def test_calibration_error_is_told_apart_from_resampling_error(small):
@@ -46,44 +58,75 @@ def test_calibration_error_is_told_apart_from_resampling_error(small):
         assert abs(w["mosaic_ratio"] - t["mosaic_ratio"]) < 0.1 * t["mosaic_ratio"]
 
 
+def test_one_source_step_scores_as_the_whole_sweep(case, small):
+    """A recovered-lens step corrects with that lens only, and its record is the whole sweep's (same floor)."""
+    recs = S.sweep_step(case, 4.0, ["bilinear"], sources=["f+3%"])
+    assert [(r["lens_source"], r["method"]) for r in recs] == [("true", S.GT), ("f+3%", "bilinear")]
+    whole = {(r["lens_source"], r["method"]): r for r in small if r["scale"] == 4.0}
+    for r in recs:
+        w = whole[(r["lens_source"], r["method"])]
+        for k in ("psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_ratio",
+                  "flicker_gt_change", "magnification_median"):
+            assert r[k] == w[k], (r["method"], k)
+    with pytest.raises(KeyError, match="no lens source"):
+        case.lenses(["no_such_source"])
+
+
 def test_a_failing_case_is_recorded_and_the_sweep_goes_on():
     def broken(view):
         raise RuntimeError("renderer exploded")
 
     bad = S.SweepCase("bad", LENS, np.zeros((96, 96)), broken)
-    good = S.analytic_case("zone", LENS, ZONE, n_frames=0)
+    good = analytic_case("zone", LENS, ZONE, n_frames=0)
     recs = S.run_scale_sweep([bad, good], (1,), ("bilinear", "no_such_method"), progress=False)
     errs = {(r["case"], r["method"]): r["error"] for r in recs}
     assert "renderer exploded" in errs[("bad", S.GT)]
     assert errs[("zone", "bilinear")] is None
     assert "no_such_method" in errs[("zone", "no_such_method")]
+    assert {r["status"] for r in recs if r["error"]} == {"failed"}
     ok = next(r for r in recs if r["case"] == "zone" and r["method"] == "bilinear")
     assert ok["psnr"] > 25                             # measured 27.2 dB
 
 
 def test_outputs_and_figures(small, tmp_path):
-    S.write_records(small, tmp_path)
-    data = json.loads((tmp_path / "records.json").read_text())
+    """The reports write a sweep's records (CSV columns in registry order), tables and figures."""
+    paths = write_report(small, tmp_path, title="sweep")
+    data = json.loads((tmp_path / "results.json").read_text())
     assert len(data) == len(small) and not any(k.startswith("_") for r in data for k in r)
-    table = (tmp_path / "table.md").read_text()
-    assert "| nearest | 4 |" in table and "Best method per scale" in table
-    assert (tmp_path / "records.csv").read_text().count("\n") == len(small) + 1
-    paths = F.write_sweep_figures(small, tmp_path / "fig")
-    names = {p.name for p in paths}
-    assert {"metric_psnr.png", "metric_mosaic.png", "metric_flicker_ratio.png", "crops_x4.png",
-            "crops_x0.25.png", "flicker_strip_x0.25.png"} <= names
-    for p in paths:
+    with open(tmp_path / "results.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert len(rows) == len(small) + 1
+    cols = [c for c in rows[0] if c in METRICS]
+    assert cols == [k for k in METRICS if k in cols] and {"psnr", "mosaic_ratio", "flicker_ratio"} <= set(cols)
+    with open(paths["md"]) as fh:
+        md = fh.read()
+    assert "| true | nearest | 4 |" in md and "Best method per lens source and scale" in md
+    assert "| PSNR dB | SSIM | mosaic | mosaic GT | mosaic ratio |" in md
+    names = {p.rsplit("/", 1)[-1] for p in (f["path"] for f in F.scale_figures(small, str(tmp_path)))}
+    assert names == {"metrics_vs_scale_true.png", "metrics_vs_scale_f_3%.png"}
+
+    def img(method, scale, key="_image"):
+        return next(r[key] for r in small if r["lens_source"] == "true" and r["method"] == method
+                    and r["scale"] == scale)
+
+    figs = [F.crops_figure({"ground truth": img(S.GT, s), **{m: img(m, s) for m in ("nearest", "bilinear", "mipmap")}},
+                           tmp_path / f"crops_x{s:g}.png", f"centre crops at scale {s:g}") for s in (4.0, 0.25)]
+    figs.append(F.flicker_strip({"ground truth": img(S.GT, 0.25, "_frames"),
+                                 **{m: img(m, 0.25, "_frames") for m in ("nearest", "bilinear")}},
+                                tmp_path / "flicker_strip_x0.25.png"))
+    for p in figs + [tmp_path / n for n in names]:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 5000
 
 
 def test_best_per_scale_picks_the_lowest_worst_ratio(small):
-    best = S.best_per_scale(small)
-    assert set(best) == {0.25, 4.0}
-    agg = S.aggregate(small)
-    for s, b in best.items():
-        for (m, s2), a in agg.items():
-            if s2 == s and m != S.GT:
-                w = max(v for v in (a["mosaic_ratio"], a["flicker_ratio"]) if math.isfinite(v))
+    rows = tables.group(small, COR_KEYS, ["mosaic_ratio", "flicker_ratio"])
+    best = tables.best_per_scale(rows)
+    assert {(b["lens_source"], b["scale"]) for b in best} == {(s, x) for s in ("true", "f+3%") for x in (0.25, 4.0)}
+    for b in best:
+        assert b["method"] != S.GT and b["meets_goal"] == (b["worst"] <= 1.1)
+        for a in rows:
+            if (a["lens_source"], a["scale"]) == (b["lens_source"], b["scale"]) and a["method"] != S.GT:
+                w = max(v for v in (a["mosaic_ratio"], a["flicker_ratio"]) if v is not None and np.isfinite(v))
                 assert b["worst"] <= w + 1e-12
 
 
@@ -91,23 +134,19 @@ def test_best_per_scale_picks_the_lowest_worst_ratio(small):
 def test_full_scale_sweep():
     """The issue's sweep: 6 scales x every method x 2 lenses x 2 scenes, true and recovered lenses.
 
-    Writes records, table and figures under out/metrics_sweep (about 18 min on the shared 2-core machine).
+    Writes the report (records, tables, figures) under out/metrics_sweep (about 18 min on the shared
+    2-core machine).
     """
     import pathlib
 
     out = pathlib.Path(__file__).resolve().parents[1] / "out" / "metrics_sweep"
-    cases = S.default_cases()   # 192^2 fisheye; true + paper + paper+manhattan lenses
-    fig_case = "equidistant/checker"
-
-    def keep(case, src, method, scale):
-        return case == fig_case and src == "true" and scale in (0.25, 4.0) and method in (
-            S.GT, "nearest", "bilinear", "mipmap")
-
-    recs = S.run_scale_sweep(cases, S.SCALES, None, out, progress=True, keep_images=keep)
-    F.write_sweep_figures(recs, out / "figures", case=fig_case)
+    cases = default_cases()   # 192^2 fisheye; true + paper + paper+manhattan lenses
+    recs = S.run_scale_sweep(cases, S.SCALES, None, progress=True)
+    write_report(recs, out, title="scale sweep")
     assert len([r for r in recs if r["error"]]) == 0
-    best = S.best_per_scale(recs)
-    assert set(best) == set(S.SCALES)
+    rows = tables.group(recs, COR_KEYS, ["mosaic_ratio", "flicker_ratio"])
+    best = tables.best_per_scale(rows)
+    assert {b["scale"] for b in best if b["lens_source"] == "true"} == set(S.SCALES)
     # measured (true lens, 4 cases): nearest's mosaic ratio 5.1 at 4x, 10.2 at 8x; bilinear's <= 1.03
-    agg = S.aggregate(recs)
+    agg = {(r["method"], r["scale"]): r for r in rows if r["lens_source"] == "true"}
     assert agg[("nearest", 4.0)]["mosaic_ratio"] > 3 and agg[("bilinear", 4.0)]["mosaic_ratio"] < 1.1

@@ -13,7 +13,9 @@ task returns its error text and the sweep goes on.
   sequence) with the true or a recovered lens, at one scale with one method;
   PSNR, SSIM, mosaic and flicker against the ground-truth reference render of
   the same view and size, with the ground truth's own floor
-  (:func:`harness.runner.sweep.run_scale_sweep` does the scoring).
+  (:func:`harness.runner.sweep.sweep_step` does the scoring, for the task's
+  lens source only: a recovered-lens task does not correct with the true
+  lens).  What it keeps is ``metrics.registry.RECORDED["correction"]``.
 """
 from __future__ import annotations
 
@@ -28,8 +30,9 @@ import numpy as np
 from core import lens
 from core import lens as _lens
 from harness.runner.store import config_hash
-from harness.runner.sweep import SweepCase, run_scale_sweep
+from harness.runner.sweep import SweepCase, sweep_step
 from metrics import accuracy
+from metrics.registry import RECORDED
 from scenes import plugin
 from scenes.render import render_fisheye, render_sequence, render_view
 from solvers import circle, oracle
@@ -326,12 +329,11 @@ def task_correction(cfg):
                      sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
                      view_kwargs={"fov_deg": cfg["view_fov"]})
     keep = src == "true" and cfg["scale"] in CROP_SCALES and cfg["method"] in CROP_METHODS
-    recs = run_scale_sweep([case], scales=[cfg["scale"]], methods=[cfg["method"]], progress=False,
-                           keep_images=keep)
-    mine = [x for x in recs if x.get("lens_source") == src and x.get("method") == cfg["method"]]
+    # the ground truth's record, then this task's (lens source, method) only
+    recs = sweep_step(case, cfg["scale"], [cfg["method"]], sources=[src], keep_images=keep)
+    gt, mine = recs[0], recs[1:]
     if not mine:
-        gt = [x for x in recs if x.get("error")]
-        raise RuntimeError(gt[0]["error"] if gt else "the sweep produced no record")
+        raise RuntimeError(gt.get("error") or "the sweep produced no record")
     rec = mine[0]
     if rec.get("error"):
         raise RuntimeError(rec["error"])
@@ -339,16 +341,13 @@ def task_correction(cfg):
     if keep:
         group = f"{cfg['scene']}, {cfg['lens']}, {cfg['view']} {cfg['view_fov']:g} deg at {cfg['scale']:g}x"
         tag = f"{cfg['scene']}_{cfg['lens']}_{cfg['view']}_{cfg['scale']:g}"
-        gt = [x for x in recs if x.get("method") == "ground_truth" and x.get("_image") is not None]
-        for label, im in ([("ground truth", gt[0]["_image"])] if gt else []) + [(cfg["method"], rec.get("_image"))]:
+        for label, im in (("ground truth", gt.get("_image")), (cfg["method"], rec.get("_image"))):
             p = artifact_path("crops", f"{tag}_{label.replace(' ', '_')}.png")
             if p is not None and im is not None:
                 save_png(p, im)
                 artifacts.append({"section": "crops", "group": group, "label": label, "path": p,
                                   "title": f"{group}: {label}"})
-    fields = ("width", "height", "psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
-              "flicker_gt_change", "flicker_ratio", "flicker_change", "flicker_change_ratio",
-              "pan_flicker_ratio", "magnification_median", "seconds")
+    fields = ("width", "height", *RECORDED["correction"], "seconds")
     out = {k: _finite_or_none(rec.get(k)) for k in fields if k in rec}
     out["artifacts"] = artifacts
     return out
