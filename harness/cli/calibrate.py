@@ -29,7 +29,7 @@ import numpy as np
 
 from core import lens as L
 from core.errors import UsageError
-from correction import correct, view_at_scale
+from correction import correct
 from solvers import pipeline
 from solvers.curves import CurveSet
 from solvers.extract import draw_curves
@@ -116,19 +116,16 @@ def _jsonable(x):
 
 def write_corrected(img, lens_model, out):
     """Perspective (100 deg) and equirectangular (the lens FOV, at most 360 x 180 deg) corrections at scale 1."""
-    import cv2
-
     written = {}
     views = {"perspective": dict(fov_deg=100.0),
              "equirect": dict(fov_deg=min(360.0, lens_model.fov_deg), vfov_deg=min(180.0, lens_model.fov_deg))}
     src = img if img.dtype == np.uint8 else (np.clip(img.astype(np.float64) / np.iinfo(img.dtype).max, 0, 1) * 255
                                              if img.dtype.kind in "ui" else np.clip(img * 255, 0, 255)).astype(np.uint8)
     for kind, kw in views.items():
-        v = view_at_scale(lens_model, kind, 1.0, **kw)
-        o, _ = correct(src, lens_model, v, method="bilinear")
+        o, _ = correct(src, lens_model, kind=kind, scale=1.0, method="bilinear", **kw)
         path = os.path.join(out, f"corrected_{kind}.png")
         cv2.imwrite(path, np.asarray(o))
-        written[kind] = {"path": os.path.basename(path), "size": [int(v.width), int(v.height)]}
+        written[kind] = {"path": os.path.basename(path), "size": [int(o.shape[1]), int(o.shape[0])]}
     return written
 
 
