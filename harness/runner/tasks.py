@@ -35,12 +35,12 @@ from metrics import accuracy
 from metrics.registry import RECORDED
 from scenes import plugin
 from scenes.render import render_fisheye, render_sequence, render_view
-from solvers import circle, oracle
+from solvers import circle, oracle, pipeline
 from solvers.circle import to_grey
 from solvers.extract import draw_curves, extract_curves
 from solvers.floor import best_member
 from solvers.rac import rac_centre
-from solvers.registry import family_of, solve
+from solvers.registry import family_of
 
 CIRCLE_METHODS = ("tangent", "robust", "rac")
 
@@ -151,36 +151,18 @@ def _json_cache(kind, key: dict, produce):
     return val
 
 
-def split_holdout(curves, frac, seed):
-    """Deterministic split of the curves into fitted and held-out sets (family-stratified)."""
-    n = len(curves)
-    if frac <= 0 or n < 6:
-        return curves, None
-    rng = np.random.default_rng(seed + 7919)
-    held = []
-    for fam in np.unique(curves.families):
-        idx = np.nonzero(curves.families == fam)[0]
-        k = int(round(frac * len(idx))) if len(idx) >= 4 else 0
-        held += list(rng.choice(idx, k, replace=False)) if k else []
-    held = sorted(held)
-    held_set = set(held)
-    fit = [i for i in range(n) if i not in held_set]
-    return curves.subset(fit), (curves.subset(held) if held else None)
-
-
 def recover(cfg, solver, noise_px, lines="oracle", seed=0):
-    """Calibrate the task's render with ``solver``; return (lens, diagnostics, fitted, held, curves)."""
-
+    """Calibrate the task's render with ``solver`` through :func:`solvers.pipeline.calibrate`;
+    return (lens, diagnostics, fitted, held, curves)."""
     r = render(cfg)
+    image, curves = None, None
     if lines == "oracle":
         curves = oracle.from_truth(r["truth.json"], sigma_px=noise_px, outlier_frac=cfg.get("outliers", 0.0), seed=seed)
     else:
-        curves = extract_curves(load_image(r["image.png"]), seed=seed)
-    fit, held = split_holdout(curves, cfg.get("holdout", 0.2), seed)
-    res = solve(solver, curves=fit)
-    if res.lens is None:
-        raise RuntimeError(f"solver {solver} returned no lens: {res.diagnostics.get('reason') or 'no reason given'}")
-    return res.lens, res.diagnostics, fit, held, curves
+        image = load_image(r["image.png"])
+    cal = pipeline.calibrate(image, curves=curves, solver=solver, circle=None, holdout=cfg.get("holdout", 0.2),
+                             seed=seed)
+    return cal.lens, cal.diagnostics, cal.fitted, cal.held, cal.curves
 
 
 # -- calibration ---------------------------------------------------------------
