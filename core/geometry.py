@@ -1,6 +1,7 @@
 """Sphere geometry, the bottom floor's one definition of each.
 
-* Rotations: :func:`rotation` (one convention, see its docstring),
+* Rotations: :func:`rotation` about one axis and :func:`euler_rotation`, a
+  product of those (one convention, stated in :func:`rotation`),
   :func:`best_rotation` (Kabsch), :func:`nearest_rotation`.
 * Great circles: a straight 3D line seen from the camera centre is a great
   circle of the unit sphere.  Per curve the circle's pole ``n`` is the
@@ -19,9 +20,84 @@ Pure numpy, vectorised over curves (batched ``eigh``).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 ARCMIN = 60.0 * 180.0 / np.pi  #: radians -> arcminutes
+
+
+def rotation(axis, angle) -> np.ndarray:
+    """The active rotation by ``angle`` (rad) about ``axis``, right-handed (3x3).
+
+    The convention of every rotation in the project: the matrix acts on
+    column vectors, ``v' = R @ v`` turns ``v`` by ``angle`` about ``axis``
+    counter-clockwise when the axis points at the viewer (right-hand rule).
+    ``rotation("x", a)`` is ``[[1, 0, 0], [0, c, -s], [0, s, c]]``, and
+    likewise about y (``[[c, 0, s], [0, 1, 0], [-s, 0, c]]``) and z
+    (``[[c, -s, 0], [s, c, 0], [0, 0, 1]]``), with ``c, s = cos a, sin a``.
+    As a change of frame, a rotation taking frame-B coordinates to frame-A
+    coordinates is named ``R_a_from_b`` (``R_world_from_cam``).
+
+    Parameters
+    ----------
+    axis : {"x", "y", "z"} or (3,) array_like
+        A coordinate axis by name (exact entries ``c``, ``s``, 0, 1), or any
+        non-zero vector (normalised; Rodrigues'
+        ``I + sin(a) K + (1 - cos(a)) K^2`` with ``K`` the cross-product
+        matrix of the unit axis).
+    angle : float
+        Radians.
+
+    Returns
+    -------
+    (3, 3) float64 array
+    """
+    if isinstance(axis, str):
+        if axis not in ("x", "y", "z"):
+            raise ValueError(f"axis must be x, y or z, got {axis!r}")
+        c, s = math.cos(angle), math.sin(angle)
+        if axis == "x":
+            return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        if axis == "y":
+            return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    k = np.asarray(axis, float)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+
+def euler_rotation(order, angles_deg) -> np.ndarray:
+    """Product of single-axis :func:`rotation` s, written left to right (3x3).
+
+    ``euler_rotation("yxz", (a, b, c)) = rotation("y", a) @ rotation("x", b)
+    @ rotation("z", c)`` (angles in degrees, applied to a column vector from
+    the right: first ``c`` about z, then ``b`` about x, then ``a`` about y,
+    all about the fixed axes).  The project's uses:
+
+    * views (:mod:`core.views`): ``"yxz"`` of (yaw, pitch, roll);
+    * scene poses (:func:`scenes.geometry.pose_from_angles`): ``"xyz"``;
+    * the oracle's synthetic room: ``"zyx"`` of (rz, ry, rx).
+
+    Parameters
+    ----------
+    order : str
+        Axis names, one per angle (e.g. ``"yxz"``).
+    angles_deg : sequence of float
+        One angle per axis, degrees.
+
+    Returns
+    -------
+    (3, 3) float64 array
+    """
+    if len(order) != len(angles_deg):
+        raise ValueError(f"{len(order)} axes {order!r} but {len(angles_deg)} angles")
+    R = None
+    for ax, a in zip(order, angles_deg):
+        Ra = rotation(ax, math.radians(float(a)))
+        R = Ra if R is None else R @ Ra
+    return R
 
 
 def scatter(rays, idx, n_curves):

@@ -9,9 +9,10 @@ correction and reference agree pixel for pixel.
 Pixel convention: OpenCV, integer = pixel centre; the view centre is at
 ``((w - 1) / 2, (h - 1) / 2)``.
 
-Orientation: ``R = Ry(yaw) @ Rx(pitch) @ Rz(roll)`` maps view-frame rays to
-the camera frame.  Positive yaw turns the view to the right (+x), positive
-pitch turns it up (-y), roll turns about the view's own axis.
+Orientation: ``R = Ry(yaw) @ Rx(pitch) @ Rz(roll)``
+(:func:`core.geometry.euler_rotation` of ``"yxz"``) maps view-frame rays to the
+camera frame.  Positive yaw turns the view to the right (+x), positive pitch
+turns it up (-y), roll turns about the view's own axis.
 
 Views (``VIEWS``):
 
@@ -33,16 +34,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from core.errors import UsageError
+from core.geometry import euler_rotation
 from core.lens.base import NumpyOps
-
-
-def rotation(yaw_deg=0.0, pitch_deg=0.0, roll_deg=0.0) -> np.ndarray:
-    """``Ry(yaw) @ Rx(pitch) @ Rz(roll)`` (view frame -> camera frame), see module doc."""
-    y, p, r = (math.radians(a) for a in (yaw_deg, pitch_deg, roll_deg))
-    Ry = np.array([[math.cos(y), 0, math.sin(y)], [0, 1, 0], [-math.sin(y), 0, math.cos(y)]])
-    Rx = np.array([[1, 0, 0], [0, math.cos(p), -math.sin(p)], [0, math.sin(p), math.cos(p)]])
-    Rz = np.array([[math.cos(r), -math.sin(r), 0], [math.sin(r), math.cos(r), 0], [0, 0, 1]])
-    return Ry @ Rx @ Rz
 
 
 @dataclass(frozen=True)
@@ -67,7 +60,8 @@ class View:
 
     @property
     def R(self) -> np.ndarray:
-        return rotation(self.yaw, self.pitch, self.roll)
+        """View frame -> camera frame, ``euler_rotation("yxz", (yaw, pitch, roll))``."""
+        return euler_rotation("yxz", (self.yaw, self.pitch, self.roll))
 
     @property
     def centre(self):
@@ -227,13 +221,13 @@ def cubemap_face(face: str, size: int, yaw: float = 0.0, pitch: float = 0.0) -> 
     if face not in CUBE_FACES:
         raise UsageError(f"unknown cube face {face!r}; valid: {', '.join(CUBE_FACES)}")
     fy, fp = CUBE_FACES[face]
-    R = rotation(yaw, pitch) @ rotation(fy, fp)
+    R = euler_rotation("yxz", (yaw, pitch, 0.0)) @ euler_rotation("yxz", (fy, fp, 0.0))
     y, p, r = _ypr_from_R(R)
     return PerspectiveView(size, size, y, p, r, fov_deg=90.0)
 
 
 def _ypr_from_R(R):
-    """Inverse of :func:`rotation` (yaw, pitch, roll in degrees)."""
+    """Inverse of :attr:`View.R` (yaw, pitch, roll in degrees)."""
     # R = Ry Rx Rz; column 2 = Ry Rx e_z = (cos p sin y, -sin p, cos p cos y)
     p = math.asin(max(-1.0, min(1.0, -R[1, 2])))
     if abs(math.cos(p)) > 1e-9:
@@ -259,5 +253,5 @@ def view_from_dict(d: dict) -> View:
         raise UsageError(f"{kind} view: {e}") from None
 
 
-__all__ = ["View", "PerspectiveView", "EquirectView", "CylindricalView", "cubemap_face", "rotation",
+__all__ = ["View", "PerspectiveView", "EquirectView", "CylindricalView", "cubemap_face",
            "VIEWS", "view_from_dict", "CUBE_FACES"]

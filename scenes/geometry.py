@@ -19,39 +19,16 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from core.geometry import euler_rotation
+
 
 # ---------------------------------------------------------------------------
-# rotations and poses
+# poses
 # ---------------------------------------------------------------------------
-def rot_x(deg):
-    a = math.radians(deg)
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], float)
-
-
-def rot_y(deg):
-    a = math.radians(deg)
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], float)
-
-
-def rot_z(deg):
-    a = math.radians(deg)
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], float)
-
-
-def rot_axis(axis, angle_rad):
-    """Rotation matrix about a unit ``axis`` by ``angle_rad`` (Rodrigues)."""
-    k = np.asarray(axis, float)
-    k = k / np.linalg.norm(k)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle_rad) * K + (1 - math.cos(angle_rad)) * K @ K
-
-
 def pose_from_angles(rx_deg=0.0, ry_deg=0.0, rz_deg=0.0, centre=(0.0, 0.0, 0.0)) -> dict:
-    """Pose with ``R_world_from_cam = Rx(rx) @ Ry(ry) @ Rz(rz)`` at ``centre``."""
-    R = rot_x(rx_deg) @ rot_y(ry_deg) @ rot_z(rz_deg)
+    """Pose with ``R_world_from_cam = Rx(rx) @ Ry(ry) @ Rz(rz)`` (degrees,
+    :func:`core.geometry.euler_rotation` of ``"xyz"``) at ``centre``."""
+    R = euler_rotation("xyz", (rx_deg, ry_deg, rz_deg))
     return make_pose(R, centre)
 
 

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from core.geometry import rotation
 from scenes.geometry import Scene, Wall, grid_positions, make_pose, pose_from_angles
 
 AXES = np.eye(3)
@@ -40,17 +41,75 @@ def _box_walls(centre, half, bg, names=("x", "y", "z")):
     return out
 
 
-def _grid_box(centre, half, step, angle, bg, fg, lines, eye):
-    """Box walls with a grid of stripes every ``step`` (world) on every wall, of
-    angular width ``angle`` (rad) seen from ``eye``."""
+def box_grid(half, positions, angle, *, centre=(0.0, 0.0, 0.0), eye=None, bg=0.15, fg=0.9, lines=None):
+    """The six inward walls of a box with a grid of stripes on every wall.
+
+    The one definition of the line-grid rooms: the rendered ``room`` and
+    ``corridor``, the oracle's synthetic room (:func:`room_lines`) and the
+    extraction tests' drawn room all take their lines from here.
+
+    Parameters
+    ----------
+    half : 3 floats
+        Half extents of the box (world units).
+    positions : callable ``(half_extent, axis) -> array``
+        Wall coordinates (in ``(-1, 1)``, evenly spaced) of the stripes that
+        cross world axis ``axis`` of a wall whose half extent along it is
+        ``half_extent``; e.g. ``lambda h, ax: grid_positions(h, 1.0)``.
+    angle : float
+        Stripe width: angular (rad) seen from ``eye``, or a world width when
+        ``eye`` is None.
+    centre : 3 floats
+        Centre of the box.
+    bg, fg : float
+        Wall and stripe radiance.
+    lines : list or None
+        The stripes' centre lines (``{"family", "p0", "p1"}``, family = the
+        world axis a line runs along) are appended here, wall by wall
+        (walls +x, -x, +y, -y, +z, -z).
+
+    Returns
+    -------
+    list of :class:`scenes.geometry.Wall`
+    """
     walls = []
     for w, ia, ib in _box_walls(centre, half, bg):
         ha, hb = np.linalg.norm(w.ea), np.linalg.norm(w.eb)
         # stripes at positions along ea run parallel to eb: family ib; and vice versa
-        w.add_lines("s", grid_positions(ha, step), angle, fg, lines=lines, family=ib, eye=eye)
-        w.add_lines("t", grid_positions(hb, step), angle, fg, lines=lines, family=ia, eye=eye)
+        w.add_lines("s", positions(ha, ia), angle, fg, lines=lines, family=ib, eye=eye)
+        w.add_lines("t", positions(hb, ib), angle, fg, lines=lines, family=ia, eye=eye)
         walls.append(w)
     return walls
+
+
+def room_lines(half, positions):
+    """The 3D lines of :func:`box_grid` for a box centred on the origin, axis-major.
+
+    Ordered by the wall's normal axis (x, y, z), its side (-, +), the axis a
+    line runs along, then position: the order of the oracle's room and of the
+    extraction tests' room (whose ids and seeded noise follow it).
+
+    Parameters
+    ----------
+    half : 3 floats
+        Half extents of the box.
+    positions : callable
+        As for :func:`box_grid`.
+
+    Returns
+    -------
+    list of ``(family, p0 (3,), p1 (3,))``
+    """
+    lines = []
+    box_grid(half, positions, 0.0, lines=lines)
+    fam = np.array([ln["family"] for ln in lines], int)
+    P0 = np.array([ln["p0"] for ln in lines], float)
+    on_wall = np.abs(P0) == np.asarray(half, float)
+    on_wall[np.arange(len(fam)), fam] = False          # the end point's own coordinate
+    normal = np.argmax(on_wall, axis=1)
+    side = np.sign(P0[np.arange(len(fam)), normal])
+    order = np.lexsort((fam, side, normal))              # stable: positions stay ascending
+    return [(int(fam[i]), P0[i], np.asarray(lines[i]["p1"], float)) for i in order]
 
 
 def build_room(px_per_rad=300.0, line_px=2.0, seed=0, half=(5.0, 4.0, 6.0), step=1.0,
@@ -62,7 +121,7 @@ def build_room(px_per_rad=300.0, line_px=2.0, seed=0, half=(5.0, 4.0, 6.0), step
     """
     angle = line_px / px_per_rad
     lines = []
-    walls = _grid_box((0, 0, 0), half, step, angle, bg, fg, lines, eye=centre)
+    walls = box_grid(half, lambda h, ax: grid_positions(h, step), angle, eye=centre, bg=bg, fg=fg, lines=lines)
     pose = pose_from_angles(17.0, -23.0, 11.0, centre)
     variants = {"axis": make_pose(np.eye(3), centre)}
     params = dict(px_per_rad=px_per_rad, line_px=line_px, half=list(half), step=step, bg=bg,
@@ -94,8 +153,7 @@ def _look_rotation(normal_to_cam, up_hint=(0.0, -1.0, 0.0), roll_deg=0.0):
     a /= np.linalg.norm(a)
     b = np.cross(n, a)
     R = np.stack([a, b, n], 1)
-    c, s = math.cos(math.radians(roll_deg)), math.sin(math.radians(roll_deg))
-    return R @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    return R @ rotation("z", math.radians(roll_deg))
 
 
 def build_checker(px_per_rad=300.0, line_px=2.0, seed=0, squares=(9, 6), square=0.25):
@@ -114,8 +172,7 @@ def build_checker(px_per_rad=300.0, line_px=2.0, seed=0, squares=(9, 6), square=
         centre = cam + dist * d
         # face the camera, then tilt about the board's vertical axis
         R = _look_rotation(-d, roll_deg=roll + rng.uniform(-3, 3))
-        ct, st = math.cos(math.radians(tilt)), math.sin(math.radians(tilt))
-        R = R @ np.array([[ct, 0, st], [0, 1, 0], [-st, 0, ct]])
+        R = R @ rotation("y", math.radians(tilt))
         w, (sa, sb) = _board(centre, R, squares, square)
         walls.append(w)
         ns, nt = squares
@@ -148,16 +205,11 @@ def build_corridor(px_per_rad=300.0, line_px=2.0, seed=0, half=(1.5, 1.25, 20.0)
                    ring_step=1.5, bg=0.12, fg=0.9):
     """A long corridor: stripes along it converge to one vanishing point, rings across it."""
     angle = line_px / px_per_rad
-    lines, walls = [], []
+    lines = []
     centre = np.array([0.0, 0.0, 18.0])
     c = (0.3, -0.2, 0.0)
-    for w, ia, ib in _box_walls(centre, half, bg):
-        ha, hb = np.linalg.norm(w.ea), np.linalg.norm(w.eb)
-        sa = ring_step if ia == 2 else step
-        sb = ring_step if ib == 2 else step
-        w.add_lines("s", grid_positions(ha, sa), angle, fg, lines=lines, family=ib, eye=c)
-        w.add_lines("t", grid_positions(hb, sb), angle, fg, lines=lines, family=ia, eye=c)
-        walls.append(w)
+    walls = box_grid(half, lambda h, ax: grid_positions(h, ring_step if ax == 2 else step), angle,
+                     centre=centre, eye=c, bg=bg, fg=fg, lines=lines)
     pose = pose_from_angles(5.0, -8.0, 3.0, c)
     params = dict(px_per_rad=px_per_rad, line_px=line_px, half=list(half), step=step,
                   ring_step=ring_step, bg=bg, fg=fg, line_angle=angle)

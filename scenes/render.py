@@ -31,8 +31,9 @@ import numpy as np
 
 from core import views as V
 from core.errors import UsageError
+from core.geometry import rotation
 from scenes import cache as _cache
-from scenes.geometry import Scene, pose_arrays, rot_axis
+from scenes.geometry import Scene, pose_arrays
 from scenes.library import SCENES, build
 from scenes.plugin import register, to_world_matrix, variant_name
 
@@ -582,7 +583,7 @@ def motion_poses(pose, lens, frames, axis="yaw", px_per_frame=0.1):
     step = px_per_frame / px_per_rad(lens)
     out = []
     for k in range(frames):
-        Rk = R @ rot_axis(MOTION_AXES[axis], k * step)
+        Rk = R @ rotation(MOTION_AXES[axis], k * step)
         out.append({"R_world_from_cam": Rk.tolist(), "centre": c.tolist()})
     return out, step
 

@@ -23,8 +23,8 @@ import cv2
 import numpy as np
 
 from core.errors import UsageError
+from core.geometry import euler_rotation
 from solvers.fit import build_lens
-from solvers.oracle import rotation_xyz
 
 
 def board_points(board=(9, 6), square=0.08):
@@ -64,7 +64,7 @@ def synthetic_checker_views(lens, n_views=20, board=(9, 6), square=0.08, sigma_p
             x = np.array([1.0, 0.0, 0.0])
         x /= np.linalg.norm(x)
         y = np.cross(z, x)
-        Rb = np.stack([x, y, z], 1) @ rotation_xyz(rng.uniform(-35, 35, 3))
+        Rb = np.stack([x, y, z], 1) @ euler_rotation("zyx", rng.uniform(-35, 35, 3)[::-1])
         pts = obj_c @ Rb.T + centre
         theta = np.degrees(np.arctan2(np.hypot(pts[:, 0], pts[:, 1]), pts[:, 2]))
         if np.any(theta > max_theta_deg):

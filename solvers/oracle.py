@@ -3,7 +3,8 @@
 Two pieces, both pure numpy:
 
 * :func:`synthetic_room` builds a truth dictionary analytically — a box room
-  with grid lines on all six walls, seen from inside through a lens — in the
+  with grid lines on all six walls (the scenes' grid room,
+  :func:`scenes.library.room_lines`), seen from inside through a lens — in the
   same schema as the renderer's ``truth.json``::
 
       {"lens": lens dict, "pose": {"R_world_from_cam": 3x3, "centre": [x, y, z]},
@@ -29,47 +30,19 @@ import numpy as np
 
 from core import lens as _lens
 from core.errors import UsageError
+from core.geometry import euler_rotation
+from scenes.library import room_lines
 from solvers.curves import CurveSet
 
-#: the room: half extents of the box (x, y, z) in scene units
+#: the oracle's room: half extents of the box (x, y, z) in scene units
 ROOM_HALF = (2.0, 1.5, 2.5)
 
 
-def rotation_xyz(rotation_deg) -> np.ndarray:
-    """``Rz @ Ry @ Rx`` for angles (rx, ry, rz) in degrees (a 3x3 rotation)."""
-    rx, ry, rz = (math.radians(float(a)) for a in rotation_deg)
-    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
-
-
-def room_lines(half=ROOM_HALF, grid=5):
-    """Grid lines on the six walls of the box ``[-half, half]``.
-
-    On each wall, ``grid`` lines along each of its two in-plane axes, at the
-    fractions ``k / (grid + 1)`` across the wall.  Returns a list of
-    ``(family, p0, p1)`` with ``family`` the world axis (0, 1, 2) the line runs
-    along.
-    """
-    half = np.asarray(half, float)
+def fraction_positions(grid):
+    """Stripe positions of the oracle's room: ``grid`` lines at the fractions
+    ``k / (grid + 1)`` across each wall (for :func:`scenes.library.box_grid`)."""
     fr = (np.arange(1, grid + 1) / (grid + 1)) * 2.0 - 1.0  # in (-1, 1)
-    out = []
-    for normal in range(3):
-        for side in (-1.0, 1.0):
-            others = [a for a in range(3) if a != normal]
-            for along in others:
-                across = [a for a in others if a != along][0]
-                for f in fr:
-                    p0 = np.zeros(3)
-                    p0[normal] = side * half[normal]
-                    p0[across] = f * half[across]
-                    p1 = p0.copy()
-                    p0[along] = -half[along]
-                    p1[along] = half[along]
-                    out.append((along, p0, p1))
-    return out
+    return lambda half_extent, axis: fr
 
 
 def _runs(mask):
@@ -150,7 +123,7 @@ def line_image(model, R_wc, centre, p0, p1, max_gap_px=1.0, n0=512):
 
 
 def synthetic_room(lens, rotation_deg=(17.0, -23.0, 11.0), offset=(0.31, -0.22, 0.17), grid=7,
-                   half=ROOM_HALF, min_points=20, seed=0) -> dict:
+                   half=ROOM_HALF, min_points=20) -> dict:
     """Analytic truth of a box room with wall grids seen through ``lens``.
 
     Parameters
@@ -158,18 +131,20 @@ def synthetic_room(lens, rotation_deg=(17.0, -23.0, 11.0), offset=(0.31, -0.22, 
     lens : core.lens.LensModel or dict
         The true lens (a zoo model or its dict).
     rotation_deg : 3 floats
-        Camera orientation, ``R_world_from_cam = Rz Ry Rx`` (degrees).  (0, 0, 0)
-        puts the optical axis along the room's z axis.
+        Camera orientation (rx, ry, rz), ``R_world_from_cam = Rz Ry Rx``
+        (degrees, :func:`core.geometry.euler_rotation` of ``"zyx"`` with the
+        angles reversed).  (0, 0, 0) puts the optical axis along the room's z
+        axis.
     offset : 3 floats
         Camera centre in the room (the room is centred on the origin).
     grid : int
-        Lines per wall and per direction (``6 * 2 * grid`` lines in all).
+        Lines per wall and per direction (``6 * 2 * grid`` lines in all), at
+        :func:`fraction_positions` of the grid room
+        :func:`scenes.library.room_lines` (ids in its order).
     half : 3 floats
         Half extents of the room.
     min_points : int
         Visible segments with fewer points are dropped.
-    seed : int
-        Unused by the geometry (kept for a uniform signature).
 
     Returns
     -------
@@ -178,12 +153,12 @@ def synthetic_room(lens, rotation_deg=(17.0, -23.0, 11.0), offset=(0.31, -0.22, 
         no visible part are left out.
     """
     model = _lens.from_dict(lens) if isinstance(lens, dict) else lens
-    R = rotation_xyz(rotation_deg)
+    R = euler_rotation("zyx", tuple(rotation_deg)[::-1])
     centre = np.asarray(offset, float)
     if np.any(np.abs(centre) >= np.asarray(half)):
         raise UsageError(f"camera offset {list(offset)} is outside the room {list(half)}")
     lines = []
-    for i, (fam, p0, p1) in enumerate(room_lines(half, grid)):
+    for i, (fam, p0, p1) in enumerate(room_lines(half, fraction_positions(grid))):
         segs = [s for s in line_image(model, R, centre, p0, p1) if len(s) >= min_points]
         if segs:
             lines.append({"id": i, "family": int(fam), "p0": p0.tolist(), "p1": p1.tolist(),

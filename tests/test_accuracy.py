@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 from core import lens
+from core.geometry import euler_rotation
 from metrics import accuracy as acc
 from solvers.floor import best_member
-from solvers.oracle import from_truth, rotation_xyz, synthetic_room
+from solvers.oracle import from_truth, synthetic_room
 
 ARCMIN = 60 * 180 / math.pi
 
@@ -53,7 +54,7 @@ def test_best_rotation_recovers_a_rotation():
     rng = np.random.default_rng(0)
     a = rng.normal(size=(500, 3))
     a /= np.linalg.norm(a, axis=1, keepdims=True)
-    Q = rotation_xyz((3.0, -7.0, 20.0))
+    Q = euler_rotation("zyx", (20.0, -7.0, 3.0))
     b = a @ Q.T
     Qh = acc.best_rotation(a, b)
     assert np.abs(Qh - Q).max() < 1e-12

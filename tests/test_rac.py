@@ -4,9 +4,9 @@ import pytest
 
 from core import lens
 from core.errors import UsageError
+from core.geometry import euler_rotation
 from core.lens import load_ocamcalib
 from solvers.circle import circle_robust, to_grey
-from solvers.extract_synth import rotation
 from solvers.rac import rac_centre, rac_linear
 
 
@@ -14,7 +14,7 @@ def _board(name, pp=(520.3, 505.1), size=(1024, 1024)):
     m = lens.preset(name, size, principal_point=pp)
     X, Y = np.meshgrid(np.arange(9) * 0.1, np.arange(6) * 0.1)
     B = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], 1)
-    P = B @ rotation(30, -20, 10).T + np.array([-0.4, -0.25, 0.6])
+    P = B @ euler_rotation("zxy", (10, -20, 30)).T + np.array([-0.4, -0.25, 0.6])
     px, ok = m.project(P)
     assert ok.all()
     return m, px, B
@@ -41,7 +41,7 @@ def test_noisy_corners(name):
 def test_linear_solution_is_the_pose_at_the_true_centre():
     m, px, B = _board("equidistant")
     mvec, resid = rac_linear(px, B[:, :2], m.principal_point)
-    R = rotation(30, -20, 10)
+    R = euler_rotation("zxy", (10, -20, 30))
     t = np.array([-0.4, -0.25, 0.6])
     expect = np.array([R[0, 0], R[0, 1], t[0], R[1, 0], R[1, 1], t[1]])
     expect /= np.linalg.norm(expect)
@@ -122,6 +122,6 @@ def test_rac_on_a_checker_render_beside_the_circle(tmp_path):
 def test_world_coordinates_of_a_tilted_board():
     """Coplanar 3-D points in any plane (a board's world corners) are taken in their own plane."""
     m, px, B = _board("equisolid")
-    W = B @ rotation(10, 35, -20).T + np.array([1.0, 2.0, 3.0])     # the board somewhere in a world
+    W = B @ euler_rotation("zxy", (-20, 35, 10)).T + np.array([1.0, 2.0, 3.0])     # the board somewhere in a world
     c = rac_centre(px, W, init=(511.5, 511.5))
     assert np.hypot(*np.subtract(c, m.principal_point)) < 1e-4       # measured < 1e-8 px
