@@ -4,7 +4,7 @@
 
 Input: a SIZE^2 ``room`` render (equisolid preset, 185 deg, spp 16, from the
 render cache) or, with ``--synthetic`` or when the renderer is unavailable,
-the synthetic room of ``solvers.extract_synth``.  Each repetition times, in
+the synthetic room of ``tests.synth``.  Each repetition times, in
 turn: the robust circle, the paper's tangent circle, the automatic extraction
 (``mode='auto'``, which first judges ridges vs edges at half resolution) and
 with the mode given (``mode='ridge'``), and the default solver
@@ -42,7 +42,7 @@ from scenes.render import render_fisheye
 from solvers import registry
 from solvers.circle import circle_robust, circle_tangent  # noqa: E402
 from solvers.extract import extract_curves  # noqa: E402
-from solvers.extract_synth import synth_room
+from tests.synth import synth_room
 
 GOAL_S = 2.0
 

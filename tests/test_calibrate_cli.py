@@ -8,7 +8,7 @@ import pytest
 from core import lens
 from harness.cli import main
 from metrics.accuracy import angular_error
-from solvers.extract_synth import synth_room
+from tests.synth import synth_room
 
 
 def _run(argv, capsys):

@@ -5,7 +5,7 @@ import pytest
 from core import lens
 from core.errors import UsageError
 from solvers.circle import circle_robust, circle_tangent
-from solvers.extract_synth import synth_room
+from tests.synth import synth_room
 
 
 def _err(found, truth):

@@ -11,7 +11,7 @@ import pytest
 from core import lens
 from solvers.curves import CurveSet
 from solvers.extract import draw_curves, extract_curves, group_families, lens_guess, merge_curves, split_curves
-from solvers.extract_synth import match_truth, self_residual_arcmin, synth_room, truth_poles
+from tests.synth import match_truth, self_residual_arcmin, synth_room, truth_poles
 
 
 def _purity(cs, truth_fam, line):

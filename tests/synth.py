@@ -1,7 +1,8 @@
 """Synthetic fisheye images with exact line truth, for testing the extraction.
 
-Until (and beside) the Mitsuba renders, tests need images whose line images are
-known exactly.  :func:`synth_room` projects the grid lines of a box room (three
+Beside the Mitsuba renders, tests need images whose line images are known
+exactly without a renderer.  :func:`synth_room` projects the grid lines of a
+box room (the scenes' grid room, :func:`scenes.library.room_lines`: three
 families of parallel 3D lines) through a lens of the zoo and draws them
 antialiased: a supersampled canvas drawn with ``cv2.polylines`` and
 ``LINE_AA``, then area-downsampled, over the disc of valid pixels (the rim is
@@ -15,6 +16,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
+from core.geometry import euler_rotation
+from scenes.library import room_lines
 
 
 @dataclass
@@ -45,17 +49,19 @@ class SynthImage:
     curves: list
 
 
-def rotation(yaw_deg: float, pitch_deg: float, roll_deg: float) -> np.ndarray:
-    """Camera-from-world rotation built from yaw (y), pitch (x), roll (z) in degrees."""
-    a, b, c = np.radians([yaw_deg, pitch_deg, roll_deg])
-    ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-    rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
-    rz = np.array([[np.cos(c), -np.sin(c), 0], [np.sin(c), np.cos(c), 0], [0, 0, 1]])
-    return rz @ rx @ ry
+#: the drawn room: half extents (x, y, z), line spacing and the eye (camera centre)
+HALF = (2.0, 1.5, 2.5)
+EYE = (0.15, -0.1, -0.2)
 
 
-def room_lines(half=(2.0, 1.5, 2.5), spacing=0.5, eye=(0.15, -0.1, -0.2)):
-    """Grid lines on the six walls of a box room, relative to the eye.
+def tick_positions(spacing):
+    """Stripe positions of the drawn room: every ``spacing`` (world units) from
+    ``-h + spacing`` to below ``h`` across a wall of half extent ``h``."""
+    return lambda h, axis: np.arange(-h + spacing, h - 1e-9, spacing) / h
+
+
+def room_segments(spacing=0.5, half=HALF, eye=EYE):
+    """The grid lines of the drawn room (:func:`scenes.library.room_lines`), relative to the eye.
 
     Returns
     -------
@@ -64,43 +70,18 @@ def room_lines(half=(2.0, 1.5, 2.5), spacing=0.5, eye=(0.15, -0.1, -0.2)):
     families : (L,) int
         Axis (0 = x, 1 = y, 2 = z) each segment is parallel to.
     """
-    hx = np.asarray(half, float)
+    lines = room_lines(half, tick_positions(spacing))
     e = np.asarray(eye, float)
-    starts, ends, fam = [], [], []
-    for axis in range(3):                     # the wall normal
-        for side in (-1.0, 1.0):
-            for along in range(3):            # the line direction within the wall
-                if along == axis:
-                    continue
-                other = 3 - axis - along      # the coordinate that steps
-                ticks = np.arange(-hx[other] + spacing, hx[other] - 1e-9, spacing)
-                for t in ticks:
-                    p0 = np.zeros(3)
-                    p0[axis] = side * hx[axis]
-                    p0[other] = t
-                    p1 = p0.copy()
-                    p0[along], p1[along] = -hx[along], hx[along]
-                    starts.append(p0 - e)
-                    ends.append(p1 - e)
-                    fam.append(along)
-    return np.array(starts), np.array(ends), np.array(fam)
+    fam = np.array([f for f, _, _ in lines], int)
+    return np.array([p0 for _, p0, _ in lines]) - e, np.array([p1 for _, _, p1 in lines]) - e, fam
 
 
 def _project_segment(lens, a, b, n=1500):
     """Visible runs of the image of segment a-b (camera frame) as pixel polylines."""
     t = np.linspace(0.0, 1.0, n)[:, None]
-    pts = a[None] * (1 - t) + b[None] * t
-    px, ok = lens.project(pts)
-    runs, cur = [], []
-    for p, k in zip(px, ok):
-        if k:
-            cur.append(p)
-        elif cur:
-            runs.append(np.array(cur))
-            cur = []
-    if cur:
-        runs.append(np.array(cur))
-    return [r for r in runs if len(r) >= 2]
+    px, ok = lens.project(a[None] * (1 - t) + b[None] * t)
+    d = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
+    return [px[i:j] for i, j in zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]) if j - i >= 2]
 
 
 def synth_room(lens, *, rot=(23.0, -14.0, 8.0), line_px=2.0, ss=4, wall=200, ink=50, noise=0.0,
@@ -110,7 +91,9 @@ def synth_room(lens, *, rot=(23.0, -14.0, 8.0), line_px=2.0, ss=4, wall=200, ink
     Parameters
     ----------
     lens : core.lens.LensModel
-    rot : (yaw, pitch, roll) degrees of the camera in the room.
+    rot : (yaw, pitch, roll) degrees of the camera in the room: world -> camera
+        ``Rz(roll) @ Rx(pitch) @ Ry(yaw)`` (:func:`core.geometry.euler_rotation`
+        of ``"zxy"``).
     line_px : line width in output pixels.
     ss : supersampling factor of the drawing canvas.
     wall, ink : grey levels of the walls and the lines (outside the disc: 0).
@@ -121,8 +104,8 @@ def synth_room(lens, *, rot=(23.0, -14.0, 8.0), line_px=2.0, ss=4, wall=200, ink
         no contrast along part of the circle (only the half with x < 0 fades).
     """
     w, h = lens.image_size
-    R = rotation(*rot)
-    s0, s1, fam = room_lines(spacing=spacing)
+    R = euler_rotation("zxy", tuple(rot)[::-1])
+    s0, s1, fam = room_segments(spacing)
     a, b = s0 @ R.T, s1 @ R.T
     W, H = w * ss, h * ss
     # pixel centre (i, j) of the canvas -> output coordinates ((i + .5)/ss - .5)
