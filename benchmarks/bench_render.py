@@ -30,6 +30,7 @@ from core import lens as L  # noqa: E402
 from core import views as V  # noqa: E402
 from scenes import render as R  # noqa: E402
 from scenes.plugin import register  # noqa: E402
+from scenes.sensors import fisheye_sensor, view_sensor  # noqa: E402
 
 
 def _timed(mi, scene, spp, seed):
@@ -63,9 +64,9 @@ def main(argv=None):
     pose = sc.pose
     view = V.PerspectiveView(size, size, fov_deg=100.0)
     scenes = {
-        "perspective (built-in, 100 deg)": mi.load_dict(sc.mitsuba_dict(mi, R.view_sensor_dict(mi, view, pose, settings))),
-        f"fisheye {args.lens} 185 deg": mi.load_dict(sc.mitsuba_dict(mi, R.fisheye_sensor_dict(mi, fish, pose, settings))),
-        f"fisheye {args.lens} 120 deg, full film": mi.load_dict(sc.mitsuba_dict(mi, R.fisheye_sensor_dict(mi, narrow, pose, settings))),
+        "perspective (built-in, 100 deg)": mi.load_dict(sc.mitsuba_dict(mi, view_sensor(view, pose, settings))),
+        f"fisheye {args.lens} 185 deg": mi.load_dict(sc.mitsuba_dict(mi, fisheye_sensor(fish, pose, settings))),
+        f"fisheye {args.lens} 120 deg, full film": mi.load_dict(sc.mitsuba_dict(mi, fisheye_sensor(narrow, pose, settings))),
     }
     times = {k: [] for k in scenes}
     for k, s in scenes.items():      # compile

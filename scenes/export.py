@@ -19,17 +19,17 @@ import sys
 from core import lens as L
 from scenes import render as R
 from scenes.library import SCENES
+from scenes.sensors import fisheye_sensor
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def scene_xml(name, lens=None, size=1024, spp=64, pose=None) -> str:
     """Mitsuba XML text of scene ``name`` seen through ``lens`` (default: equidistant 185 deg)."""
-
     lens = lens or L.preset("equidistant", image_size=(size, size), fov_deg=185.0)
     sc = R.resolve_scene(name, lens)
     settings = R.render_settings(spp, 0)
-    return sc.to_xml(R.fisheye_sensor_xml(lens, R.resolve_pose(sc, pose), settings))
+    return sc.to_xml(fisheye_sensor(lens, R.resolve_pose(sc, pose), settings))
 
 
 def main(argv=None) -> int:

@@ -1,9 +1,10 @@
 """Scene descriptions: emissive planar walls with line patterns, and their
 3D straight lines in machine-readable form.
 
-A :class:`Scene` is pure data (numpy); :meth:`Scene.mitsuba_dict` and
-:meth:`Scene.to_xml` turn it into something Mitsuba loads (with
-:func:`scenes.plugin.register` called first).  World frame: any right-handed
+A :class:`Scene` is pure data (numpy); :meth:`Scene.mitsuba_description` is
+the one description of it for Mitsuba, which :meth:`Scene.mitsuba_dict`
+(``mi.load_dict``) and :meth:`Scene.to_xml` (XML) write in two forms that
+Mitsuba loads (with :func:`scenes.plugin.register` called first).  World frame: any right-handed
 frame; every scene here uses x right, y down, z forward for its identity
 camera (so the identity pose looks along +z with image-up = -y).
 
@@ -131,38 +132,29 @@ class Scene:
         return self.variants[name]
 
     # -- Mitsuba ------------------------------------------------------------
-    def shapes_dict(self, mi) -> dict:
-        d = {}
+    def mitsuba_description(self, sensor: dict, integrator: dict | None = None) -> dict:
+        """The scene as one plain description (see :func:`mitsuba_dict`, :func:`mitsuba_xml`).
+
+        ``sensor`` is a sensor description (:mod:`scenes.sensors`); every wall
+        is an emissive ``rectangle`` with a ``linepattern`` radiance.
+        """
+        d = {"type": "scene", "integrator": integrator or {"type": "path", "max_depth": 1},
+             "sensor": sensor}
         for i, w in enumerate(self.walls):
             d[f"wall_{i:03d}_{w.name}"] = {
-                "type": "rectangle",
-                "to_world": mi.ScalarTransform4f(w.to_world().tolist()),
+                "type": "rectangle", "to_world": w.to_world(),
                 "emitter": {"type": "area",
                             "radiance": {"type": "linepattern", "spec": json.dumps(w.texture_spec())}},
             }
         return d
 
     def mitsuba_dict(self, mi, sensor: dict, integrator: dict | None = None) -> dict:
-        d = {"type": "scene", "integrator": integrator or {"type": "path", "max_depth": 1},
-             "sensor": sensor}
-        d.update(self.shapes_dict(mi))
-        return d
+        """The scene for ``mi.load_dict``."""
+        return mitsuba_dict(mi, self.mitsuba_description(sensor, integrator))
 
-    def to_xml(self, sensor_xml: str) -> str:
-        """Mitsuba 3 XML of the scene with the given ``<sensor ...>`` element text."""
-        out = ['<scene version="3.0.0">',
-               '    <integrator type="path"><integer name="max_depth" value="1"/></integrator>',
-               sensor_xml]
-        for i, w in enumerate(self.walls):
-            m = " ".join(f"{v:.17g}" for v in w.to_world().ravel())
-            spec = quoteattr(json.dumps(w.texture_spec()))
-            out += [f'    <shape type="rectangle" id="wall_{i:03d}_{w.name}">',
-                    f'        <transform name="to_world"><matrix value="{m}"/></transform>',
-                    '        <emitter type="area">',
-                    f'            <texture type="linepattern" name="radiance"><string name="spec" value={spec}/></texture>',
-                    '        </emitter>', '    </shape>']
-        out.append("</scene>")
-        return "\n".join(out) + "\n"
+    def to_xml(self, sensor: dict, integrator: dict | None = None) -> str:
+        """The scene as Mitsuba 3 XML (loads with ``mi.load_file`` after :func:`scenes.plugin.register`)."""
+        return mitsuba_xml(self.mitsuba_description(sensor, integrator))
 
     def describe(self) -> dict:
         return {"name": self.name, "params": self.params, "families": self.families,
@@ -178,3 +170,72 @@ def grid_positions(half_extent, step, margin=None):
     x = (np.arange(-n, n + 1) + 1.0 / 3.0) * step
     x = x[np.abs(x) <= half_extent - margin]
     return x / half_extent
+
+
+# ---------------------------------------------------------------------------
+# one description, two forms: mi.load_dict and XML
+# ---------------------------------------------------------------------------
+#: XML element of each plugin type used by the harness
+PLUGIN_TAGS = {"scene": "scene", "path": "integrator", "rectangle": "shape", "area": "emitter",
+               "linepattern": "texture", "hdrfilm": "film", "tent": "rfilter", "box": "rfilter",
+               "gaussian": "rfilter", "stratified": "sampler", "independent": "sampler",
+               "fisheye": "sensor", "equirect": "sensor", "cylindrical": "sensor", "perspective": "sensor"}
+
+
+def mitsuba_dict(mi, desc: dict) -> dict:
+    """A description for ``mi.load_dict``: every 4x4 array becomes a ``ScalarTransform4f``.
+
+    A description is the dict form of ``mi.load_dict`` with plain values
+    (str, bool, int, float, nested plugin dicts) and ``to_world`` transforms
+    as 4x4 numpy arrays; :func:`mitsuba_xml` writes the same description as
+    XML.
+    """
+    out = {}
+    for k, v in desc.items():
+        if isinstance(v, dict):
+            out[k] = mitsuba_dict(mi, v)
+        elif isinstance(v, np.ndarray):
+            out[k] = mi.ScalarTransform4f(np.asarray(v, float).tolist())
+        else:
+            out[k] = v
+    return out
+
+
+def _xml_leaf(name, v) -> str:
+    if isinstance(v, np.ndarray):
+        m = " ".join(f"{x:.17g}" for x in np.asarray(v, float).ravel())
+        return f'<transform name="{name}"><matrix value="{m}"/></transform>'
+    if isinstance(v, bool):
+        return f'<boolean name="{name}" value="{str(v).lower()}"/>'
+    if isinstance(v, (int, np.integer)):
+        return f'<integer name="{name}" value="{int(v)}"/>'
+    if isinstance(v, (float, np.floating)):
+        return f'<float name="{name}" value="{float(v)!r}"/>'
+    if isinstance(v, str):
+        return f'<string name="{name}" value={quoteattr(v)}/>'
+    raise TypeError(f"no Mitsuba XML for {name} = {type(v).__name__}")
+
+
+def _xml_object(name, desc, depth) -> list:
+    """Lines of one plugin element; on one line when no child has children of its own."""
+    tag = PLUGIN_TAGS[desc["type"]]
+    attr = f' type="{desc["type"]}"'
+    if tag == "shape":
+        attr += f' id="{name}"'
+    elif tag == "texture":
+        attr += f' name="{name}"'
+    items = [(k, v) for k, v in desc.items() if k != "type"]
+    pad = "    " * depth
+    if all(not isinstance(v, dict) or all(k2 == "type" for k2 in v) for _, v in items):
+        inner = "".join(_xml_object(k, v, 0)[0] if isinstance(v, dict) else _xml_leaf(k, v) for k, v in items)
+        return [f"{pad}<{tag}{attr}>{inner}</{tag}>" if inner else f"{pad}<{tag}{attr}/>"]
+    out = [f"{pad}<{tag}{attr}>"]
+    for k, v in items:
+        out += _xml_object(k, v, depth + 1) if isinstance(v, dict) else [f"{pad}    {_xml_leaf(k, v)}"]
+    return out + [f"{pad}</{tag}>"]
+
+
+def mitsuba_xml(desc: dict) -> str:
+    """Mitsuba 3 XML text of a scene description (see :func:`mitsuba_dict`)."""
+    body = [ln for k, v in desc.items() if k != "type" for ln in _xml_object(k, v, 1)]
+    return "\n".join(['<scene version="3.0.0">', *body, "</scene>"]) + "\n"

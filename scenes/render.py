@@ -1,5 +1,9 @@
 """Render fisheye images and reference views with their ground truth.
 
+The stages: sensors (:mod:`scenes.sensors`, one description each for the
+render and its ``scene.xml``), the render itself and its cache (here), the
+ground truth (:mod:`scenes.truth`).
+
 Outputs of :func:`render_fisheye` (in ``out_dir``):
 
 ``image.png``   16-bit RGB, linear radiance in [0, 1] scaled to 65535
@@ -25,7 +29,6 @@ import json
 import math
 import os
 import time
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -35,7 +38,9 @@ from core.geometry import rotation
 from scenes import cache as _cache
 from scenes.geometry import Scene, pose_arrays
 from scenes.library import SCENES, build
-from scenes.plugin import register, to_world_matrix, variant_name
+from scenes.plugin import register, variant_name
+from scenes.sensors import fisheye_sensor, view_sensor
+from scenes.truth import board_truth, line_truth, project_world, sensor_ray_map
 
 #: bumped whenever a change alters rendered pixels or truth (part of the cache key)
 RENDER_VERSION = 2
@@ -96,7 +101,7 @@ def px_per_rad(lens) -> float:
     t = 1e-3
     phi = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     d = np.stack([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.full(8, np.cos(t))], 1)
-    px, ok = lens.project(d)
+    px, _ = lens.project(d)
     cx, cy = lens.principal_point
     return float(np.mean(np.hypot(px[:, 0] - cx, px[:, 1] - cy)) / t)
 
@@ -128,177 +133,14 @@ def resolve_pose(scene: Scene, pose):
 
 
 # ---------------------------------------------------------------------------
-# sensors
+# rendering
 # ---------------------------------------------------------------------------
-def _film(mi, size, filt, crop=None):
-    f = {"type": "hdrfilm", "width": int(size[0]), "height": int(size[1]),
-         "pixel_format": "rgb", "rfilter": {"type": filt}}
-    if crop is not None:
-        x, y, w, h = crop
-        f.update(crop_offset_x=int(x), crop_offset_y=int(y), crop_width=int(w), crop_height=int(h))
-    return f
-
-
-def fisheye_sensor_dict(mi, lens, pose, settings, crop=None) -> dict:
-    R, c = pose_arrays(pose)
-    return {"type": "fisheye", "lens": json.dumps(lens.to_dict()),
-            "to_world": mi.ScalarTransform4f(to_world_matrix(R, c).tolist()),
-            "film": _film(mi, lens.image_size, settings["filter"], crop),
-            "sampler": {"type": settings["sampler"], "sample_count": settings["spp"]}}
-
-
-def fisheye_sensor_xml(lens, pose, settings) -> str:
-    R, c = pose_arrays(pose)
-    m = " ".join(f"{v:.17g}" for v in to_world_matrix(R, c).ravel())
-    w, h = lens.image_size
-    return "\n".join([
-        '    <sensor type="fisheye">',
-        f'        <string name="lens" value={quoteattr(json.dumps(lens.to_dict()))}/>',
-        f'        <transform name="to_world"><matrix value="{m}"/></transform>',
-        f'        <sampler type="{settings["sampler"]}"><integer name="sample_count" value="{settings["spp"]}"/></sampler>',
-        f'        <film type="hdrfilm"><integer name="width" value="{w}"/><integer name="height" value="{h}"/>'
-        f'<string name="pixel_format" value="rgb"/><rfilter type="{settings["filter"]}"/></film>',
-        '    </sensor>'])
-
-
 def _render(mi, mscene, settings):
     import drjit as dr
     img = mi.render(mscene, spp=settings["spp"], seed=settings["seed"])
     arr = np.array(img, dtype=np.float32)
     dr.sync_thread()
     return arr
-
-
-# ---------------------------------------------------------------------------
-# truth
-# ---------------------------------------------------------------------------
-def sensor_ray_map(mi, mscene, size, R_world_from_cam, crop=None):
-    """Rays at all pixel centres from the scene's sensor (camera frame, float32) and depth."""
-    import drjit as dr
-    w, h = size
-    x0, y0, cw, ch = crop if crop is not None else (0, 0, w, h)
-    # every film pixel, expressed as the crop-relative position sample the sensor expects
-    uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    pos = mi.Point2f(((uu.ravel() + 0.5 - x0) / cw).astype(np.float32),
-                     ((vv.ravel() + 0.5 - y0) / ch).astype(np.float32))
-    sensor = mscene.sensors()[0]
-    n = w * h
-    ray, weight = sensor.sample_ray(mi.Float(np.zeros(n, np.float32)), mi.Float(np.full(n, 0.5, np.float32)),
-                                    pos, mi.Point2f(0.5, 0.5))
-    si = mscene.ray_intersect(ray)
-    d = np.stack([np.array(ray.d.x), np.array(ray.d.y), np.array(ray.d.z)], 1).astype(np.float64)
-    wv = np.array(weight.x if hasattr(weight, "x") else weight).ravel()
-    valid = np.broadcast_to(wv > 0, (n,)).copy()
-    t = np.array(si.t, dtype=np.float64)
-    dr.sync_thread()
-    dcam = d @ np.asarray(R_world_from_cam, float)          # R^T d
-    dcam[~valid] = np.nan
-    depth = np.where(valid & np.isfinite(t), t, np.nan)
-    return (dcam.reshape(h, w, 3).astype(np.float32), valid.reshape(h, w),
-            depth.reshape(h, w).astype(np.float32))
-
-
-def occluded(mi, mscene, centre, points, rel_eps=1e-4):
-    """True where the segment from ``centre`` to a world point hits something first."""
-    import drjit as dr
-    v = np.asarray(points, float) - np.asarray(centre, float)
-    dist = np.linalg.norm(v, axis=1)
-    d = v / dist[:, None]
-    o = np.broadcast_to(np.asarray(centre, np.float32), d.shape)
-    ray = mi.Ray3f(mi.Point3f(*[o[:, i].astype(np.float32) for i in range(3)]),
-                   mi.Vector3f(*[d[:, i].astype(np.float32) for i in range(3)]))
-    ray.maxt = mi.Float((dist * (1 - rel_eps) - rel_eps).astype(np.float32))
-    hit = np.array(mscene.ray_intersect_preliminary(ray).is_valid())
-    dr.sync_thread()
-    return hit
-
-
-def _project_world(lens, R, c, P):
-    """Project world points through a posed lens: (pixels (N, 2), valid)."""
-    return lens.project((np.asarray(P, float) - c) @ R)
-
-
-def sample_line_curves(project, P0, P1, max_step=1.0, n0=129, max_iter=30, bounds=None,
-                       max_points=4_000_000):
-    """Points on 3D segments ``(P0[i], P1[i])`` whose projections are <= ``max_step``
-    px apart wherever both neighbours are valid, refined at visibility changes.
-
-    ``project(P (N, 3)) -> (px (N, 2), valid (N,))``; all segments are refined
-    together (one projection per iteration).  With ``bounds = (w, h)`` only
-    intervals whose chord's bounding box meets the image (2 px margin) are
-    refined (a perspective projection runs off to infinity).  Returns a list
-    of ``(lam (n,), px (n, 2), valid (n,))`` per segment, sorted along it.
-    """
-    P0, P1 = np.asarray(P0, float).reshape(-1, 3), np.asarray(P1, float).reshape(-1, 3)
-    m = len(P0)
-    lid = np.repeat(np.arange(m), n0)
-    lam = np.tile(np.linspace(0.0, 1.0, n0), m)
-    for _ in range(max_iter + 1):
-        order = np.lexsort((lam, lid))
-        lid, lam = lid[order], lam[order]
-        px, ok = project(P0[lid] + lam[:, None] * (P1 - P0)[lid])
-        same = lid[:-1] == lid[1:]
-        step = np.hypot(*np.diff(px, axis=0).T)
-        both = ok[:-1] & ok[1:]
-        long_ = both & ~(step <= max_step)
-        if bounds is not None:
-            w, h = bounds
-            lo, hi = np.minimum(px[:-1], px[1:]), np.maximum(px[:-1], px[1:])
-            long_ &= (hi[:, 0] >= -2.5) & (lo[:, 0] <= w + 1.5) & (hi[:, 1] >= -2.5) & (lo[:, 1] <= h + 1.5)
-        bad = same & (long_ | ((ok[:-1] != ok[1:]) & (np.diff(lam) > 1e-7)))
-        if not np.any(bad) or _ == max_iter:
-            break
-        if len(lam) + int(bad.sum()) > max_points:
-            raise RuntimeError(f"line sampling needs more than {max_points} points")
-        lam = np.concatenate([lam, 0.5 * (lam[:-1][bad] + lam[1:][bad])])
-        lid = np.concatenate([lid, lid[:-1][bad]])
-    cuts = np.searchsorted(lid, np.arange(m + 1))
-    return [(lam[a:b], px[a:b], ok[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
-
-
-def _runs(mask):
-    """(start, stop) index pairs of the runs of True in a 1-D mask."""
-    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
-    dm = np.diff(m)
-    return list(zip(np.nonzero(dm == 1)[0], np.nonzero(dm == -1)[0]))
-
-
-def line_truth(mi, mscene, scene: Scene, project, centre, image_size, max_step=1.0):
-    """Every line of the scene with its visible image polylines (``segments``).
-
-    A sample is visible when it projects inside the image (and the field of
-    view) and the segment from the camera centre to its 3D point hits
-    nothing first (one batched ray cast for all lines).
-    """
-    w, h = image_size
-    samples = []
-    if not scene.lines:
-        return []
-    P0 = np.array([Ln["p0"] for Ln in scene.lines], float)
-    P1 = np.array([Ln["p1"] for Ln in scene.lines], float)
-    for p0, p1, (lam, px, ok) in zip(P0, P1, sample_line_curves(project, P0, P1, max_step,
-                                                                  bounds=image_size)):
-        inside = ok & (px[:, 0] >= -0.5) & (px[:, 0] <= w - 0.5) & (px[:, 1] >= -0.5) & (px[:, 1] <= h - 0.5)
-        samples.append((p0, p1, lam, px, inside))
-    pts = [p0 + lam[m][:, None] * (p1 - p0) for p0, p1, lam, _, m in samples]
-    allp = np.concatenate(pts) if pts else np.zeros((0, 3))
-    hidden = occluded(mi, mscene, centre, allp) if len(allp) else np.zeros(0, bool)
-    out, k = [], 0
-    for Ln, (p0, p1, lam, px, inside) in zip(scene.lines, samples):
-        vis = inside.copy()
-        n = int(inside.sum())
-        vis[inside] = ~hidden[k:k + n]
-        k += n
-        # a jump longer than the sampling allows is a seam of a panorama: split there
-        if len(px) > 1:
-            jump = np.r_[np.hypot(*np.diff(px, axis=0).T) > 4 * max_step, False]
-            vis_split = vis & ~np.r_[False, jump[:-1]]
-        else:
-            vis_split = vis
-        segs = [px[a:b].round(5).tolist() for a, b in _runs(vis_split) if b - a >= 2]
-        out.append({"id": Ln["id"], "family": Ln["family"], "p0": p0.tolist(),
-                    "p1": p1.tolist(), "segments": segs})
-    return out
 
 
 def _postprocess(img, rays, valid, lens, settings):
@@ -400,7 +242,7 @@ def _cached(key_obj, out_dir, use_cache, cache_dir, produce):
 def _do_render_fisheye(out, sc, lens, pose, settings, crop):
     mi = register()
     R, c = pose_arrays(pose)
-    sensor = fisheye_sensor_dict(mi, lens, pose, settings, crop)
+    sensor = fisheye_sensor(lens, pose, settings, crop)
     try:
         mscene = mi.load_dict(sc.mitsuba_dict(mi, sensor))
     except Exception as e:  # Mitsuba wraps plugin errors in RuntimeError
@@ -417,7 +259,7 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop):
     else:
         img = img[..., :3]
     write_images(out, _postprocess(img, rays, valid, lens, settings))
-    lines = line_truth(mi, mscene, sc, lambda P: _project_world(lens, R, c, P), c, lens.image_size)
+    lines = line_truth(mi, mscene, sc, lambda P: project_world(lens, R, c, P), c, lens.image_size)
     truth = {"scene": sc.name, "lens": lens.to_dict(), "pose": pose,
              "circle": [float(v) for v in lens.image_circle()],
              "render": {"size": list(lens.image_size), **settings, "variant": variant_name(),
@@ -425,29 +267,14 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop):
                         "render_seconds": round(t_render, 4), "pixel_convention": "opencv"},
              "scene_params": sc.params, "families": sc.families, "lines": lines}
     if "boards" in sc.extra:
-        truth["boards"] = _board_truth(sc.extra["boards"], lambda P: _project_world(lens, R, c, P),
+        truth["boards"] = board_truth(sc.extra["boards"], lambda P: project_world(lens, R, c, P),
                                        mi, mscene, c, lens.image_size)
     for k, v in sc.extra.items():
         truth.setdefault(k, v)
     _write_json(os.path.join(out, "truth.json"), truth)
     np.savez_compressed(os.path.join(out, "truth.npz"), rays=rays, valid=valid, depth=depth)
     with open(os.path.join(out, "scene.xml"), "w", encoding="utf-8") as fh:
-        fh.write(sc.to_xml(fisheye_sensor_xml(lens, pose, settings)))
-
-
-def _board_truth(boards, project, mi, mscene, centre, size):
-    out = []
-    w, h = size
-    for b in boards:
-        P = np.asarray(b["corners_world"], float)
-        px, ok = project(P)
-        ok = ok & (px[:, 0] >= -0.5) & (px[:, 0] <= w - 0.5) & (px[:, 1] >= -0.5) & (px[:, 1] <= h - 0.5)
-        if np.any(ok):
-            ok[ok] = ~occluded(mi, mscene, centre, P[ok])
-        px = np.where(ok[:, None], px, np.nan)
-        out.append({**b, "corners_px": [[None if not np.isfinite(x) else float(x) for x in p] for p in px],
-                    "corners_visible": ok.tolist()})
-    return out
+        fh.write(sc.to_xml(sensor))
 
 
 # ---------------------------------------------------------------------------
@@ -466,29 +293,6 @@ def view_project(view, d_cam):
     """Output pixels ``(N, 2)`` and ``valid`` of camera-frame directions in ``view``
     (:meth:`core.views.View.project`, the inverse of ``view.rays_at``)."""
     return as_view(view).project(d_cam)
-
-
-def view_sensor_dict(mi, view, pose, settings) -> dict:
-    """Mitsuba sensor rendering ``view``'s rays from the fisheye camera (pose) centre.
-
-    perspective: the built-in ``perspective`` sensor (horizontal ``fov``,
-    ``fov_axis = x``: film position ``x`` maps to ``(x - W/2) / f``, i.e.
-    OpenCV ``u = x - 0.5`` with centre ``(W - 1) / 2``); equirect /
-    cylindrical: the harness's own sensors.  ``to_world = R_world_from_cam @
-    view.R`` (view frame -> world) with the Mitsuba axis flip.
-    """
-    R, c = pose_arrays(pose)
-    Rv = R @ view.R
-    film = _film(mi, view.size, settings["filter"])
-    sampler = {"type": settings["sampler"], "sample_count": settings["spp"]}
-    tw = mi.ScalarTransform4f(to_world_matrix(Rv, c).tolist())
-    if view.kind == "perspective":
-        return {"type": "perspective", "fov": float(view.fov_deg), "fov_axis": "x", "to_world": tw,
-                "near_clip": 1e-3, "far_clip": 1e4, "film": film, "sampler": sampler}
-    if view.kind in ("equirect", "cylindrical"):
-        return {"type": view.kind, "fov_deg": float(view.fov_deg), "vfov_deg": float(view.vfov_deg),
-                "to_world": tw, "film": film, "sampler": sampler}
-    raise UsageError(f"no reference sensor for view kind {view.kind!r}")
 
 
 def render_view(scene, view, *, lens=None, pose=None, spp=64, seed=0, out_dir=None, filter="tent",
@@ -525,7 +329,7 @@ def render_view(scene, view, *, lens=None, pose=None, spp=64, seed=0, out_dir=No
 def _do_render_view(out, sc, view, pose, settings):
     mi = register()
     R, c = pose_arrays(pose)
-    sensor = view_sensor_dict(mi, view, pose, settings)
+    sensor = view_sensor(view, pose, settings)
     mscene = mi.load_dict(sc.mitsuba_dict(mi, sensor))
     t0 = time.perf_counter()
     img = _render(mi, mscene, settings)[..., :3]
@@ -544,26 +348,7 @@ def _do_render_view(out, sc, view, pose, settings):
     _write_json(os.path.join(out, "truth.json"), truth)
     np.savez_compressed(os.path.join(out, "truth.npz"), rays=rays, valid=valid, depth=depth)
     with open(os.path.join(out, "scene.xml"), "w", encoding="utf-8") as fh:
-        fh.write(sc.to_xml(_view_sensor_xml(view, pose, settings)))
-
-
-def _view_sensor_xml(view, pose, settings) -> str:
-    R, c = pose_arrays(pose)
-    m = " ".join(f"{v:.17g}" for v in to_world_matrix(R @ view.R, c).ravel())
-    W, H = view.size
-    if view.kind == "perspective":
-        head = (f'    <sensor type="perspective"><float name="fov" value="{float(view.fov_deg)!r}"/>'
-                '<string name="fov_axis" value="x"/><float name="near_clip" value="0.001"/>')
-    else:
-        head = (f'    <sensor type="{view.kind}"><float name="fov_deg" value="{float(view.fov_deg)!r}"/>'
-                f'<float name="vfov_deg" value="{float(view.vfov_deg)!r}"/>')
-    return "\n".join([
-        head,
-        f'        <transform name="to_world"><matrix value="{m}"/></transform>',
-        f'        <sampler type="{settings["sampler"]}"><integer name="sample_count" value="{settings["spp"]}"/></sampler>',
-        f'        <film type="hdrfilm"><integer name="width" value="{W}"/><integer name="height" value="{H}"/>'
-        f'<string name="pixel_format" value="rgb"/><rfilter type="{settings["filter"]}"/></film>',
-        '    </sensor>'])
+        fh.write(sc.to_xml(sensor))
 
 
 # ---------------------------------------------------------------------------

@@ -335,6 +335,28 @@ def test_scene_xml_loads_and_renders_the_same(tmp_path):
     assert np.array_equal(img, _exr(res["image.exr"]))
 
 
+def test_crop_scene_xml_renders_the_crop(tmp_path):
+    """A crop render's scene.xml carries the crop window (one sensor description for both)."""
+    lens = L.preset("equisolid", image_size=(96, 96))
+    res = R.render_fisheye("checker", lens, spp=16, seed=0, filter="box", sampler="independent",
+                           out_dir=tmp_path, use_cache=False, crop=(10, 20, 40, 30))
+    img = np.array(mi.render(mi.load_file(res["scene.xml"]), spp=16, seed=0))[..., :3]
+    assert img.shape == (30, 40, 3)
+    assert np.array_equal(img, _exr(res["image.exr"])[20:50, 10:50])
+
+
+@pytest.mark.parametrize("view", [V.PerspectiveView(48, 40, 10.0, -5.0, 3.0, fov_deg=100.0),
+                                  V.EquirectView(64, 48, 0.0, 10.0, 0.0, fov_deg=185.0, vfov_deg=120.0)])
+def test_view_scene_xml_loads_and_renders_the_same(view, tmp_path):
+    """The reference view's scene.xml is written from the same sensor description as the render."""
+    lens = L.preset("equidistant", image_size=(96, 96))
+    res = R.render_view("room", view, lens=lens, spp=16, seed=0, filter="box", sampler="independent",
+                        out_dir=tmp_path, use_cache=False)
+    scene = mi.load_file(res["scene.xml"])
+    img = np.array(mi.render(scene, spp=16, seed=0))[..., :3]
+    assert np.array_equal(img, _exr(res["image.exr"]))
+
+
 def test_noise_and_vignetting(tmp_path):
     lens = L.preset("equidistant", image_size=(128, 128))
     kw = dict(spp=16, seed=0, use_cache=False)
