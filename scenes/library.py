@@ -1,11 +1,13 @@
 """The scenes: ``room``, ``checker``, ``corridor``, ``lines``, ``darkroom``.
 
-Each builder ``build_<name>(px_per_rad=300.0, line_px=2.0, seed=0, **params)``
-returns a :class:`scenes.geometry.Scene`.  Stripes have a constant angular
-width ``line_px / px_per_rad`` seen from the scene's camera centre (so they
-are ``line_px`` pixels wide at the centre of a lens with ``px_per_rad``
-pixels per radian; the renderer passes the lens's value) and are
-mirror-symmetric about their line's great circle; the 3D lines (stripe
+Each builder ``build_<name>(px_per_rad=300.0, line_px=2.0, **params)`` returns
+a :class:`scenes.geometry.Scene`; the random ones (``checker``, ``lines``,
+``darkroom``) also take a ``seed``.  The line-grid rooms (``room``,
+``corridor``, the oracle's room, the extraction tests' drawn room) are all
+:func:`box_grid`.  Stripes have a constant angular width ``line_px /
+px_per_rad`` seen from the scene's camera centre (so they are ``line_px``
+pixels wide at the centre of a lens with ``px_per_rad`` pixels per radian;
+the renderer passes the lens's value) and are mirror-symmetric about their line's great circle; the 3D lines (stripe
 centres) never depend on the lens.  Every named pose of a scene shares its
 camera centre (the stripes are symmetric from there).
 """
@@ -112,7 +114,7 @@ def room_lines(half, positions):
     return [(int(fam[i]), P0[i], np.asarray(lines[i]["p1"], float)) for i in order]
 
 
-def build_room(px_per_rad=300.0, line_px=2.0, seed=0, half=(5.0, 4.0, 6.0), step=1.0,
+def build_room(px_per_rad=300.0, line_px=2.0, half=(5.0, 4.0, 6.0), step=1.0,
                bg=0.15, fg=0.9, centre=(0.9, -0.6, -1.3)):
     """A closed 10 x 8 x 12 box room with a grid on all six walls.
 
@@ -201,7 +203,7 @@ def build_checker(px_per_rad=300.0, line_px=2.0, seed=0, squares=(9, 6), square=
                  description="six 9x6 checkerboards with known poses around the camera, dim room")
 
 
-def build_corridor(px_per_rad=300.0, line_px=2.0, seed=0, half=(1.5, 1.25, 20.0), step=0.5,
+def build_corridor(px_per_rad=300.0, line_px=2.0, half=(1.5, 1.25, 20.0), step=0.5,
                    ring_step=1.5, bg=0.12, fg=0.9):
     """A long corridor: stripes along it converge to one vanishing point, rings across it."""
     angle = line_px / px_per_rad

@@ -170,7 +170,7 @@ def synthetic_room(lens, rotation_deg=(17.0, -23.0, 11.0), offset=(0.31, -0.22, 
                                      "grid": grid, "half": list(half)}}
 
 
-def _bend(curve, amplitude, rng):
+def _bend(curve, amplitude):
     """Displace a curve along its normal by ``amplitude * sin(pi s)`` (s = arc fraction)."""
     d = np.gradient(curve, axis=0)
     nrm = np.stack([-d[:, 1], d[:, 0]], 1)
@@ -238,7 +238,7 @@ def from_truth(truth, sigma_px=0.0, outlier_frac=0.0, seed=0, min_points=20, out
     outliers = sorted(rng.choice(len(curves), n_out, replace=False).tolist()) if n_out else []
     for i in outliers:
         amp = rng.uniform(*outlier_px) * rng.choice([-1.0, 1.0])
-        curves[i] = _bend(curves[i], amp, rng)
+        curves[i] = _bend(curves[i], amp)
     if sigma_px > 0:
         curves = [c + rng.normal(0.0, sigma_px, c.shape) for c in curves]
     size = t["lens"]["image_size"]
