@@ -24,16 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def _rot(axis: str, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    if axis == "x":
-        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    if axis == "y":
-        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-    if axis == "z":
-        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    raise ValueError(f"axis must be x, y or z, got {axis!r}")
+from core.geometry import rotation
 
 
 @dataclass(frozen=True)
@@ -75,7 +66,7 @@ class ProceduralScene:
 
     def rotated(self, axis: str, angle_rad: float) -> ProceduralScene:
         """This scene turned by ``angle_rad`` about camera ``axis`` (after its own rotation)."""
-        R = _rot(axis, angle_rad) @ (np.eye(3) if self.rotation is None else np.asarray(self.rotation))
+        R = rotation(axis, angle_rad) @ (np.eye(3) if self.rotation is None else np.asarray(self.rotation))
         d = dict(self.__dict__)
         d["rotation"] = tuple(map(tuple, R))
         return ProceduralScene(**d)

@@ -96,16 +96,6 @@ def render_settings(spp=64, seed=0, filter="tent", sampler="stratified", noise=0
             "deterministic": bool(deterministic)}
 
 
-def px_per_rad(lens) -> float:
-    """Pixels per radian of ``lens`` at its principal point (mean over azimuths)."""
-    t = 1e-3
-    phi = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    d = np.stack([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.full(8, np.cos(t))], 1)
-    px, _ = lens.project(d)
-    cx, cy = lens.principal_point
-    return float(np.mean(np.hypot(px[:, 0] - cx, px[:, 1] - cy)) / t)
-
-
 def resolve_scene(scene, lens=None, scene_params=None) -> Scene:
     """A :class:`Scene` from a name (built for ``lens``) or a Scene (returned as is)."""
     if isinstance(scene, Scene):
@@ -114,7 +104,7 @@ def resolve_scene(scene, lens=None, scene_params=None) -> Scene:
         raise UsageError(f"unknown scene {scene!r}; valid: {', '.join(SCENES)}")
     params = dict(scene_params or {})
     if lens is not None:
-        params.setdefault("px_per_rad", px_per_rad(lens))
+        params.setdefault("px_per_rad", lens.pixels_per_radian())
     return build(scene, **params)
 
 
@@ -359,13 +349,13 @@ MOTION_AXES = {"yaw": (0.0, 1.0, 0.0), "pitch": (1.0, 0.0, 0.0), "roll": (0.0, 0
 
 def motion_poses(pose, lens, frames, axis="yaw", px_per_frame=0.1):
     """``frames`` poses rotating about a camera axis by ``px_per_frame`` pixels at the
-    image centre per frame (angle = px / px_per_rad(lens)).  Frame 0 is ``pose``."""
+    image centre per frame (angle = px / lens.pixels_per_radian()).  Frame 0 is ``pose``."""
     if frames <= 0:
         raise UsageError(f"frames must be positive, got {frames}")
     if axis not in MOTION_AXES:
         raise UsageError(f"unknown motion axis {axis!r}; valid: {', '.join(MOTION_AXES)}")
     R, c = pose_arrays(pose)
-    step = px_per_frame / px_per_rad(lens)
+    step = px_per_frame / lens.pixels_per_radian()
     out = []
     for k in range(frames):
         Rk = R @ rotation(MOTION_AXES[axis], k * step)

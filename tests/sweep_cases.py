@@ -14,7 +14,7 @@ import numpy as np
 from core import lens as _lens
 from correction import centre_magnification
 from correction.synthetic import ProceduralScene, render_fisheye, render_view
-from harness.runner.sweep import SweepCase, centre_focal
+from harness.runner.sweep import SweepCase
 from solvers import oracle, registry
 
 
@@ -35,7 +35,7 @@ def analytic_case(name, lens, scene: ProceduralScene, *, spp_fisheye=4, n_frames
     :func:`auto_spp_side` of the view's centre scale (``ref_fine`` samples
     per fisheye pixel).
     """
-    f = centre_focal(lens)
+    f = lens.pixels_per_radian()
     step = step_px / f
     frames = [scene.rotated(axis, t * step) for t in range(n_frames)] if n_frames >= 2 else []
 

@@ -385,7 +385,7 @@ def test_motion_sequence_moves_by_the_requested_pixels(tmp_path):
     seq = json.load(open(res["sequence.json"]))
     R0, R2 = (np.asarray(seq["poses"][k]["R_world_from_cam"]) for k in (0, 2))
     ang = np.arccos((np.trace(R0.T @ R2) - 1) / 2)
-    assert ang * R.px_per_rad(lens) == pytest.approx(0.2, rel=1e-6)
+    assert ang * lens.pixels_per_radian() == pytest.approx(0.2, rel=1e-6)
     # the centre pixel's ray in frame 2 is where the image point 0.2 px to the right of centre was in frame 0
     t0, t2 = (json.load(open(os.path.join(r["dir"], "truth.json"))) for r in (res["fisheye"][0], res["fisheye"][2]))
     c = np.asarray(t0["pose"]["centre"])

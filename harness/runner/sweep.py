@@ -53,17 +53,6 @@ SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 GT = "ground_truth"
 
 
-def centre_focal(lens) -> float:
-    """Fisheye pixels per radian at the principal point (mean of x and y).
-
-    Kept apart on purpose: ``LensModel.pixels_per_radian()`` (``core.lens``)
-    is to replace it; until then this is the one place it is computed.
-    """
-    h = 1e-5
-    px, ok = lens.project(np.array([[math.sin(h), 0, math.cos(h)], [0, math.sin(h), math.cos(h)],
-                                    [0, 0, 1.0]]))
-    return float(0.5 * (abs(px[0, 0] - px[2, 0]) + abs(px[1, 1] - px[2, 1])) / h)
-
 
 @dataclass
 class SweepCase:
@@ -358,4 +347,4 @@ def _err(e) -> str:
     return f"{type(e).__name__}: {e}{where}"
 
 
-__all__ = ["SweepCase", "run_scale_sweep", "sweep_step", "centre_focal", "SCALES", "GT"]
+__all__ = ["SweepCase", "run_scale_sweep", "sweep_step", "SCALES", "GT"]

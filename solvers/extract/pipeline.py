@@ -49,9 +49,7 @@ def lens_guess(image_size, circle=None, fov_deg=185.0):
 
 def px_angle_deg(lens):
     """Angle (deg) subtended by one pixel at the principal point."""
-    cx, cy = lens.principal_point
-    d, _ = lens.unproject(np.array([[cx, cy], [cx + 1.0, cy]]))
-    return math.degrees(math.acos(float(np.clip(d[0] @ d[1], -1, 1))))
+    return math.degrees(1.0 / lens.pixels_per_radian())
 
 
 def _batched_poles(rays, starts):
