@@ -52,6 +52,13 @@ class Calibration:
         The first fit's diagnostics when ``refine`` re-fitted.
     timings : dict
         Seconds per step (``circle_s``, ``lines_s``, ``solve_s``, ``refine_s``).
+    flags : list of str
+        What the data cannot determine, one line each with what would
+        settle it (empty when nothing is flagged): a flagged result is still a
+        lens, but not a success.
+    observability : dict
+        How well the data determine the result (e.g. ``rim_theta_deg`` and
+        its standard error ``rim_theta_sigma_deg``).
     """
 
     lens: object
@@ -63,6 +70,13 @@ class Calibration:
     circle_method: str | None = None
     first_fit: dict | None = None
     timings: dict = field(default_factory=dict)
+    flags: list = field(default_factory=list)
+    observability: dict = field(default_factory=dict)
+
+    @property
+    def flagged(self) -> bool:
+        """True when the data cannot determine the result (see :attr:`flags`)."""
+        return bool(self.flags)
 
 
 def circle_spec(text):
