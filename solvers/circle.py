@@ -10,6 +10,10 @@
   from pairs of points and their normals (RANSAC, seeded), keeps the one with
   the most aligned inliers whose outside is dark, and refines it by geometric
   least squares.  Only the visible part of the rim is needed.
+* :func:`image_circle` is the circle of real photographs too, as a
+  measurement (:class:`ImageCircle`): grey or textured housings, soft
+  vignetted rims, circles clipped by the frame, and full-frame images with no
+  rim at all (detected and said, never guessed).
 
 Both take a grey or colour image (uint8, uint16 or float) and return
 ``(cx, cy, R)`` in OpenCV pixel coordinates; they raise
@@ -18,6 +22,7 @@ Both take a grey or colour image (uint8, uint16 or float) and return
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -369,3 +374,343 @@ def _refine(p, c, r):
         return np.hypot(p[:, 0] - x[0], p[:, 1] - x[1]) - x[2]
     sol = least_squares(res, [c[0], c[1], r], loss="huber", f_scale=0.5, method="trf")
     return sol.x[:2], float(sol.x[2])
+
+
+# -- (c) the image circle of real photographs ----------------------------------------------------
+
+#: a circle is trusted as a field stop only when at least this share of the rim directions in frame
+#: show an edge on it ...
+MIN_AGREEMENT = 0.5
+#: ... at most this share show image content beyond it (a field stop has nothing outside) ...
+MAX_OUTSIDE = 0.05
+#: ... and at least this share of its circumference lies in the frame
+MIN_ARC_IN_FRAME = 0.25
+
+
+@dataclass
+class ImageCircle:
+    """The image circle as a measurement, with the evidence for it.
+
+    Attributes
+    ----------
+    cx, cy, R : float
+        Centre and radius (px, OpenCV convention); for a soft, vignetted rim
+        the radius is where the rim ramp leaves the outside level.
+    status : str
+        ``'full'`` (the whole rim is in the frame), ``'clipped'`` (part of it
+        lies outside the frame), ``'full-frame'`` (no rim in the image: the
+        circle is the best hypothesis only, never a field stop).
+    confident : bool
+        Whether the evidence supports the circle (see :data:`MIN_AGREEMENT`,
+        :data:`MAX_OUTSIDE`, :data:`MIN_ARC_IN_FRAME`).
+    agreement : float
+        Share of the rim directions in frame with an edge on the circle.
+    outside : float
+        Share of the rim directions in frame with image content beyond it.
+    arc_in_frame : float
+        Share of the circumference inside the frame.
+    residual_px : float
+        RMS radial distance of the supporting rim points to the circle.
+    sigma_centre_px, sigma_radius_px : float
+        Standard errors: the least-squares fit of the rim points, and half
+        the difference between the circles through the rim ramps' feet and
+        through their steepest points (a soft rim's location is a convention).
+    rim_width_px : float
+        Median width of the rim ramp (0 to 1 px for a sharp rendered rim).
+    method : str
+        ``'edge'`` (sub-pixel gradient edges, :func:`circle_robust`) or
+        ``'profile'`` (the outermost radial edge of every direction).
+    reason : str
+        Why it is not confident ('' when it is).
+    """
+
+    cx: float
+    cy: float
+    R: float
+    status: str
+    confident: bool
+    agreement: float
+    outside: float
+    arc_in_frame: float
+    residual_px: float
+    sigma_centre_px: float
+    sigma_radius_px: float
+    rim_width_px: float
+    method: str
+    reason: str = ""
+
+    @property
+    def circle(self):
+        """``(cx, cy, R)``."""
+        return (self.cx, self.cy, self.R)
+
+    def to_dict(self) -> dict:
+        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in self.__dict__.items()}
+
+
+def radial_profiles(grey, centre, *, n_dir=720, sigma=2.0, step=0.5):
+    """Smoothed grey values along ``n_dir`` rays from ``centre`` to the frame.
+
+    Returns
+    -------
+    phi : (n_dir,) ray angles; r : (n_r,) radii (px); values : (n_dir, n_r);
+    slope : (n_dir, n_r) d value / d r (0 outside the frame); inside : (n_dir, n_r) bool.
+    """
+    h, w = grey.shape
+    gs = cv2.GaussianBlur(grey, (0, 0), sigma) if sigma > 0 else grey
+    cx, cy = centre
+    phi = np.linspace(0.0, 2 * np.pi, int(n_dir), endpoint=False)
+    rmax = math.hypot(max(cx, w - 1 - cx, 1.0), max(cy, h - 1 - cy, 1.0))
+    r = np.arange(0.0, rmax + step, step)
+    X = (cx + np.cos(phi)[:, None] * r).astype(np.float32)
+    Y = (cy + np.sin(phi)[:, None] * r).astype(np.float32)
+    inside = (X >= 0) & (Y >= 0) & (X <= w - 1) & (Y <= h - 1)
+    values = cv2.remap(gs, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    slope = np.gradient(values, step, axis=1)
+    slope[~inside] = 0.0
+    return phi, r, values, slope, inside
+
+
+def _last_true(mask, upto=None):
+    """Index of the last True of each row (restricted to columns ``< upto`` per row), -1 if none."""
+    col = np.arange(mask.shape[1])[None, :]
+    if upto is not None:
+        mask = mask & (col < np.asarray(upto)[:, None])
+    return np.where(mask, col, -1).max(axis=1)
+
+
+def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=0.04, foot=0.12, window_px=20.0):
+    """The outermost radial edge of either sign along every ray from ``centre``.
+
+    An edge is a run of samples whose slope exceeds ``k_noise`` times the
+    slope noise (from :func:`noise_sigma`) with one sign and whose step across
+    +-4 px exceeds ``min_step`` of the image's 1-99 % range.  Its position is
+    where the ramp leaves the outside level (``foot`` of the way from the
+    outside level to the extreme value within ``window_px`` inside): a
+    vignetted rim's gradient maximum moves with the brightness inside it, its
+    foot does not.
+
+    Returns
+    -------
+    dict with ``phi``, ``r``, ``radius`` (n_dir,) (the foot; NaN where no
+    edge), ``peak_radius`` (the ramp's steepest sample), ``width`` (n_dir,)
+    ramp width (px), ``peaks`` (n_dir, n_r) bool (every significant slope
+    maximum along each ray), ``inside``, ``values``, ``min_contrast``, ``centre``.
+    """
+    phi, r, v, d, inside = radial_profiles(grey, centre, sigma=sigma, step=step)
+    n_r = len(r)
+    lo, hi = np.percentile(v[inside], [1, 99]) if inside.any() else (0.0, 1.0)
+    # slope noise of Gaussian-smoothed white noise; a clean render still has 1e-3 of its range
+    noise = max(noise_sigma(grey) / (2 * math.sqrt(math.pi) * max(sigma, 0.5) ** 1.5), 1e-3 * (hi - lo))
+    k4 = max(1, int(round(4.0 / step)))
+    vp = np.pad(v, ((0, 0), (k4, k4)), mode="edge")
+    contrast = np.abs(vp[:, 2 * k4:] - vp[:, :-2 * k4])
+    a = np.abs(d)
+    strong = (a > k_noise * noise) & inside
+    edge = strong & (contrast > min_step * max(hi - lo, 1e-6))
+    peaks = edge.copy()
+    peaks[:, 1:-1] &= (a[:, 1:-1] >= a[:, :-2]) & (a[:, 1:-1] >= a[:, 2:])
+    peaks[:, [0, -1]] = False
+    rows = np.arange(len(phi))
+    i = _last_true(edge)
+    has = i >= 0
+    ii = np.where(has, i, 0)
+    sgn = np.sign(d[rows, ii])
+    same = strong & (np.sign(d) == sgn[:, None])
+    j = _last_true(~same, upto=ii) + 1                       # first sample of the run ending at i
+    last_in = _last_true(inside)
+    out_v = v[rows, np.minimum(ii + k4, last_in)]
+    col = np.arange(n_r)[None, :]
+    win = (col >= (j - int(round(window_px / step)))[:, None]) & (col <= ii[:, None])
+    ext = np.where(sgn < 0, np.where(win, v, -np.inf).max(1), np.where(win, v, np.inf).min(1))
+    level = out_v + foot * (ext - out_v)
+    inner = (sgn * 0 + np.sign(ext - level))[:, None] * (v - level[:, None]) > 0
+    q = _last_true(inner & (col >= j[:, None]) & (col < ii[:, None]))
+    ok = has & (q >= 0)
+    qq = np.where(ok, q, 0)
+    e0 = v[rows, qq] - level
+    e1 = v[rows, np.minimum(qq + 1, n_r - 1)] - level
+    frac = np.where(np.abs(e0 - e1) > 1e-12, e0 / np.where(np.abs(e0 - e1) > 1e-12, e0 - e1, 1.0), 0.5)
+    radius = np.where(ok, r[qq] + step * np.clip(frac, 0.0, 1.0), np.nan)
+    width = np.where(ok, (ii - j + 1) * step, np.nan)
+    run = (col >= j[:, None]) & (col <= ii[:, None])
+    peak_radius = np.where(ok, r[np.argmax(np.where(run, a, -1.0), axis=1)], np.nan)
+    return {"phi": phi, "r": r, "radius": radius, "peak_radius": peak_radius, "width": width, "peaks": peaks,
+            "inside": inside,
+            "values": v, "min_contrast": min_step * max(hi - lo, 1e-6), "centre": tuple(map(float, centre))}
+
+
+def _ray_circle(centre, phi, c, R):
+    """Distance along each ray from ``centre`` to the (outer) crossing of circle ``(c, R)``."""
+    u = np.stack([np.cos(phi), np.sin(phi)], 1)
+    q = np.asarray(centre, float) - np.asarray(c, float)
+    b = u @ q
+    disc = b * b - (q @ q - R * R)
+    return -b + np.sqrt(np.maximum(disc, 0.0)), disc > 0
+
+
+def _circle_evidence(E, c, R, size, tol):
+    """Support and contradiction of circle ``(c, R)`` by the radial edges ``E``."""
+    w, h = size
+    phi, r, c0 = E["phi"], E["r"], E["centre"]
+    t, hit = _ray_circle(c0, phi, c, R)
+    X, Y = c0[0] + np.cos(phi) * t, c0[1] + np.sin(phi) * t
+    m = 3.0
+    in_frame = hit & (X >= m) & (Y >= m) & (X <= w - 1 - m) & (Y <= h - 1 - m)
+    near_peak = (E["peaks"] & (np.abs(r[None, :] - t[:, None]) < tol)).any(1)
+    on = in_frame & (near_peak | (np.abs(E["radius"] - t) < tol))
+    beyond = in_frame & (E["peaks"] & (r[None, :] > t[:, None] + 2 * tol)).any(1)
+    # a direction can show the rim only where the image just inside it differs from the outside
+    k_in = np.clip(np.searchsorted(r, t - 3 * tol), 0, len(r) - 1)
+    k_out = np.clip(np.searchsorted(r, t + 3 * tol), 0, len(r) - 1)
+    rows = np.arange(len(phi))
+    visible = in_frame & (np.abs(E["values"][rows, k_in] - E["values"][rows, k_out]) > E["min_contrast"])
+    visible |= on
+    n = max(int(visible.sum()), 1)
+    m_in = max(int(in_frame.sum()), 1)
+    return {"on": on, "beyond": beyond, "in_frame": in_frame, "visible": visible, "t": t, "n": n,
+            "agreement": float(on.sum() / n), "outside": float(beyond.sum() / m_in),
+            "visible_share": float(visible.sum() / m_in), "score": float(on.sum() - 4.0 * beyond.sum())}
+
+
+def _arc_in_frame(c, R, size, n=720):
+    w, h = size
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    x, y = c[0] + R * np.cos(a), c[1] + R * np.sin(a)
+    return float(np.mean((x >= 0) & (y >= 0) & (x <= w - 1) & (y <= h - 1)))
+
+
+def _fit_points(P):
+    """Algebraic (Kasa) circle through points and the standard errors of centre and radius."""
+    A = np.c_[2 * P, np.ones(len(P))]
+    b = (P ** 2).sum(1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    c = sol[:2]
+    R = math.sqrt(max(sol[2] + c @ c, 1e-9))
+    res = np.hypot(P[:, 0] - c[0], P[:, 1] - c[1]) - R
+    # Jacobian of the geometric residual w.r.t. (cx, cy, R)
+    q = P - c
+    n = q / np.maximum(np.hypot(q[:, 0], q[:, 1]), 1e-12)[:, None]
+    J = np.c_[-n, -np.ones(len(P))]
+    s2 = float(res @ res) / max(len(P) - 3, 1)
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+        sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    except np.linalg.LinAlgError:
+        sig = np.full(3, np.inf)
+    return c, R, float(np.sqrt(np.mean(res ** 2))), float(math.hypot(sig[0], sig[1])), float(sig[2])
+
+
+def image_circle(image, seed=0, *, iters=2000, tol=None) -> ImageCircle:
+    """The image circle of a fisheye image, rendered or photographed, as a measurement.
+
+    Hypotheses come from the sub-pixel edge fit (:func:`circle_robust`, exact
+    on a sharp rim with a black outside) and from a RANSAC fit to the
+    outermost radial edge of every direction (grey or textured housings, soft
+    vignetted rims, circles clipped by the frame: only directions whose rim
+    falls inside the frame vote).  A hypothesis is scored by the directions
+    that show an edge on it minus four times those with image content beyond
+    it; the best is refined by least squares on its supporting rim points and
+    judged (:class:`ImageCircle`).  A full-frame image (no rim) comes back with
+    ``status='full-frame'`` and ``confident=False``; nothing is raised.
+    """
+    g = to_grey(image)
+    h, w = g.shape
+    size = (w, h)
+    sigma = max(1.5, min(w, h) / 300.0)
+    tol = max(2.0, sigma) if tol is None else float(tol)
+    rng = np.random.default_rng(seed)
+    hyps = []
+    try:
+        cx, cy, R = circle_robust(g, seed=seed)
+        hyps.append(((cx, cy), R, "edge"))
+    except UsageError:
+        pass
+    centre = ((w - 1) / 2.0, (h - 1) / 2.0)
+    best = None
+    for rnd in range(2):                         # profiles from the frame centre, then from the best circle
+        E = outermost_edges(g, centre, sigma=sigma)
+        rad = E["radius"]
+        ok = np.isfinite(rad)
+        P = np.stack([centre[0] + np.cos(E["phi"]) * rad, centre[1] + np.sin(E["phi"]) * rad], 1)
+        cands = list(hyps) if rnd == 0 else [best[0]]
+        idx = np.nonzero(ok)[0]
+        if len(idx) >= 3:
+            cands += [(c, R, "profile") for c, R in _ransac_circles(P[idx], rng, iters, tol, min(w, h))]
+        scored = []
+        for c, R, method in cands:
+            ev = _circle_evidence(E, c, R, size, tol)
+            if method == "profile":
+                sel = ok & ev["in_frame"] & (np.abs(rad - ev["t"]) < tol)
+                if sel.sum() >= 10:
+                    c, R, *_ = _fit_points(P[sel])
+                    ev = _circle_evidence(E, c, R, size, tol)
+            scored.append((ev["score"], (tuple(map(float, c)), float(R), method), ev))
+        if not scored:
+            break
+        scored.sort(key=lambda z: -z[0])
+        best = (scored[0][1], scored[0][2], E, P, ok)
+        centre = best[0][0]
+    if best is None:
+        return ImageCircle(centre[0], centre[1], 0.5 * math.hypot(w, h), "full-frame", False, 0.0, 0.0, 0.0,
+                           float("nan"), float("inf"), float("inf"), float("nan"), "none",
+                           "no rim edge in the image")
+    (c, R, method), ev, E, P, ok = best
+    sel = ok & ev["on"] & (np.abs(E["radius"] - ev["t"]) < tol)
+    if sel.sum() >= 10:
+        cf, Rf, resid, s_c, s_r = _fit_points(P[sel])
+        if method == "profile":
+            c, R = cf, Rf
+        # where a soft rim "is" depends on the convention (its foot or its steepest point): the two
+        # circles' difference is a systematic error of either, added to the statistical one
+        rp = E["peak_radius"][sel]
+        Pp = np.stack([E["centre"][0] + np.cos(E["phi"][sel]) * rp, E["centre"][1] + np.sin(E["phi"][sel]) * rp], 1)
+        cp, Rp, *_ = _fit_points(Pp)
+        s_c = math.hypot(s_c, 0.5 * math.hypot(cp[0] - cf[0], cp[1] - cf[1]))
+        s_r = math.hypot(s_r, 0.5 * abs(Rp - Rf))
+    else:
+        resid, s_c, s_r = float("nan"), float("inf"), float("inf")
+    arc = _arc_in_frame(c, R, size)
+    width = float(np.nanmedian(E["width"][sel])) if sel.any() else float("nan")
+    inside_frame = 0 <= c[0] <= w - 1 and 0 <= c[1] <= h - 1
+    # the supporting points must surround the centre: at least 3 of 8 octants seen from it
+    ang = np.arctan2(P[sel, 1] - c[1], P[sel, 0] - c[0]) if sel.any() else np.zeros(0)
+    octants = len(np.unique(np.floor((ang + np.pi) / (np.pi / 4)).astype(int) % 8))
+    why = []
+    if octants < 3:
+        why.append(f"its rim points lie in only {octants} of 8 octants around it")
+    if ev["agreement"] < MIN_AGREEMENT:
+        why.append(f"only {100 * ev['agreement']:.0f} % of the rim directions in frame show an edge on it")
+    if ev["outside"] > MAX_OUTSIDE:
+        why.append(f"image content beyond it in {100 * ev['outside']:.0f} % of the directions")
+    if arc < MIN_ARC_IN_FRAME:
+        why.append(f"only {100 * arc:.0f} % of it lies in the frame")
+    if not inside_frame:
+        why.append("its centre lies outside the frame")
+    confident = not why
+    status = ("full" if arc >= 0.999 else "clipped") if confident else "full-frame"
+    return ImageCircle(float(c[0]), float(c[1]), float(R), status, confident, ev["agreement"], ev["outside"], arc,
+                       resid, s_c, s_r, width, method, "; ".join(why))
+
+
+def _ransac_circles(P, rng, iters, tol, min_side, keep=20):
+    """The ``keep`` circles through three of the points ``P`` with the most points within ``tol``."""
+    s = rng.integers(0, len(P), size=(int(iters), 3))
+    a, b, c = P[s[:, 0]], P[s[:, 1]], P[s[:, 2]]
+    ab, ac = 2 * (b - a), 2 * (c - a)
+    rb = (b * b).sum(1) - (a * a).sum(1)
+    rc = (c * c).sum(1) - (a * a).sum(1)
+    det = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
+    good = np.abs(det) > 1e-6
+    dd = np.where(good, det, 1.0)
+    cx = (rb * ac[:, 1] - ab[:, 1] * rc) / dd
+    cy = (ab[:, 0] * rc - rb * ac[:, 0]) / dd
+    R = np.hypot(a[:, 0] - cx, a[:, 1] - cy)
+    good &= (R > 0.2 * min_side) & (R < 4.0 * min_side)
+    count = np.full(len(cx), -1)
+    for k in range(0, len(cx), 256):
+        sl = slice(k, k + 256)
+        dist = np.abs(np.hypot(P[None, :, 0] - cx[sl, None], P[None, :, 1] - cy[sl, None]) - R[sl, None])
+        count[sl] = np.where(good[sl], (dist < tol).sum(1), -1)
+    order = np.argsort(-count)[:keep]
+    return [((cx[i], cy[i]), R[i]) for i in order if count[i] >= 3]

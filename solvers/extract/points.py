@@ -147,7 +147,8 @@ def ridge_points_multiscale(grey, mask=None, sigmas=(1.5, 3.0), gamma=0.75, **kw
         # one point per pixel: the strongest
         key = allp.pix[:, 1].astype(np.int64) * grey.shape[1] + allp.pix[:, 0]
         order = np.lexsort((-allp.strength, key))
-        first = np.r_[True, key[order][1:] != key[order][:-1]]
+        first = np.ones(len(order), bool)
+        first[1:] = key[order][1:] != key[order][:-1]
         sel = order[first]
         sc = allp.scale[sel]
         best = allp.take(sel)
