@@ -255,3 +255,15 @@ def disc_grid(true_lens, n=256):
     U, V = np.meshgrid(g, g)
     keep = U * U + V * V <= R * R * (1 - 1e-12)
     return np.stack([cx + U[keep], cy + V[keep]], 1)
+
+
+def valley_map(rays, a):
+    """Apply ``M = diag(a, a, 1)`` to unit rays and renormalise: the valley.
+
+    A linear map sends planes through the centre to planes, so every great
+    circle stays a great circle: straightness alone cannot tell ``a`` from 1.
+    Directions on the axis and in the image plane stay where they are, so
+    neither can the orthogonality of such vanishing directions.
+    """
+    d = np.asarray(rays, float) * np.array([a, a, 1.0])
+    return d / np.linalg.norm(d, axis=1, keepdims=True)

@@ -32,6 +32,7 @@ from core.geometry import (
     great_circle_residuals,
     orthogonality_residuals,
     ray_angle,
+    valley_map,
     vanishing_directions,
 )
 
@@ -131,12 +132,6 @@ def spherical_residual(lens, curves):
     labels, inv = np.unique(keep_idx, return_inverse=True)
     res = great_circle_distances(d[ok], inv, len(labels))
     return float(np.sqrt(np.mean(res * res)) * ARCMIN)
-
-
-def valley_map(rays, a):
-    """Apply ``M = diag(a, a, 1)`` to unit rays and renormalise (the valley)."""
-    d = np.asarray(rays, float) * np.array([a, a, 1.0])
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
 def ambiguity_valley(true_lens, curves, a_values=None, n=128):

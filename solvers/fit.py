@@ -358,4 +358,25 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         diag["rejected_curves"] = rejected
     if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
         diag["params"] = lens.paper_params(R)
+    diag["x_cov"] = parameter_covariance(sol.jac, sol.fun).tolist()
+    diag["x_layout"] = {"model": nm, "centre": nc, "rotation": nq}
     return FitResult(lens, diag)
+
+
+def parameter_covariance(jac, residuals, rel_floor=1e-12):
+    """Covariance of the fitted vector: ``s^2 (J^T J)^-1`` with ``s^2`` the residual variance.
+
+    A direction the data leave (almost) free keeps a huge variance: ``J^T J``
+    is regularised by ``rel_floor`` times its largest eigenvalue rather than
+    pseudo-inverted, which would report a free direction as exact.  The
+    residuals are treated as independent, so this is the statistical part
+    of the uncertainty only.
+    """
+    J = np.asarray(jac, float)
+    r = np.asarray(residuals, float)
+    n, p = J.shape
+    s2 = float(r @ r) / max(n - p, 1)
+    A = J.T @ J
+    w, V = np.linalg.eigh(A)
+    w = np.maximum(w, rel_floor * max(float(w[-1]), 1e-300))
+    return s2 * (V / w) @ V.T

@@ -23,8 +23,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.errors import UsageError
+from core.geometry import (
+    ARCMIN,
+    disc_grid,
+    field_angle,
+    great_circle_residuals,
+    orthogonality_residuals,
+    ray_angle,
+    valley_map,
+    vanishing_directions,
+)
 from solvers import extract, registry
-from solvers.circle import circle_robust, circle_tangent
+from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
 
 DEFAULT_SOLVER = "paper+manhattan"
@@ -47,7 +57,10 @@ class Calibration:
         The curves the fit saw and those held out (``holdout``).
     circle : (cx, cy, R) or None
         The image circle used, and ``circle_method`` how it was found
-        (``given``, ``tangent``, ``robust``, ``truth`` or None).
+        (``given``, ``tangent``, ``auto (full|clipped)``, ``full-frame`` — then
+        the circle is the frame's (:func:`frame_circle`) —, ``extraction``,
+        ``truth`` or None); ``circle_measurement`` the automatic circle's
+        evidence (:meth:`solvers.circle.ImageCircle.to_dict`).
     first_fit : dict or None
         The first fit's diagnostics when ``refine`` re-fitted.
     timings : dict
@@ -72,6 +85,7 @@ class Calibration:
     timings: dict = field(default_factory=dict)
     flags: list = field(default_factory=list)
     observability: dict = field(default_factory=dict)
+    circle_measurement: dict | None = None
 
     @property
     def flagged(self) -> bool:
@@ -96,19 +110,29 @@ def circle_spec(text):
 
 
 def find_circle(image, spec, seed=0):
-    """The image circle by the chosen method: ``((cx, cy, R), method)``.
+    """The image circle by the chosen method: ``((cx, cy, R) or None, method, measurement or None)``.
 
     ``spec`` is a :func:`circle_spec` value: a given circle, ``'tangent'``
-    (the paper's tangent method) or ``'auto'`` (the robust rim fit).
+    (the paper's tangent method) or ``'auto'`` (:func:`solvers.circle.image_circle`,
+    a measurement with its evidence).  An automatic circle that the evidence
+    does not support is not used as a field stop: the result is ``None``
+    with method ``'full-frame'`` (the lines alone must then fix the field of view).
     """
     if isinstance(spec, tuple):
-        return spec, "given"
+        return spec, "given", None
     if spec == "tangent":
-        return circle_tangent(image), "tangent"
-    try:
-        return circle_robust(image, seed=seed), "robust"
-    except UsageError as e:
-        raise UsageError(f"{e}; pass --circle CX,CY,R for a full-frame image") from None
+        return circle_tangent(image), "tangent", None
+    ic = image_circle(image, seed=seed)
+    if ic.confident:
+        return ic.circle, f"auto ({ic.status})", ic.to_dict()
+    return None, "full-frame", ic.to_dict()
+
+
+def frame_circle(image_size):
+    """The circle through the frame's corners, centred on the frame: the stand-in field stop of a
+    full-frame image (its radius is the half diagonal; ``--fov`` then means the diagonal field of view)."""
+    w, h = image_size
+    return (0.5 * (w - 1), 0.5 * (h - 1), 0.5 * math.hypot(w, h))
 
 
 def usable_summary(curves, centre, radial_tol_px=0.5, min_points=5):
@@ -179,16 +203,219 @@ def _centre(curves, circ):
     return (0.5 * (w - 1), 0.5 * (h - 1))
 
 
-def _solve(solver, curves, fov_deg, max_points_per_curve):
-    opts = {} if fov_deg is None else {"nominal_fov_deg": float(fov_deg)}
+def _solve(solver, curves, nominal_fov_deg, max_points_per_curve, prior=None):
+    opts = {} if nominal_fov_deg is None else {"nominal_fov_deg": float(nominal_fov_deg)}
     if max_points_per_curve and max_points_per_curve > 0:
         opts["max_points_per_curve"] = int(max_points_per_curve)
+    if prior is not None:
+        opts["fov_deg"], opts["fov_weight"] = prior
     return registry.solve(solver, curves=curves, **opts)
 
 
+def prior_weight(diagnostics, fov_tol_deg):
+    """The fit's ``fov_weight`` that makes the rim pin a Gaussian prior of ``fov_tol_deg`` (1 sigma).
+
+    The pin adds ``fov_weight^2 N (theta_rim - theta_0)^2`` to the sum of squared
+    residuals; a prior of standard deviation ``sigma_p`` against residuals of
+    standard deviation ``s`` (rad, from the unpinned fit) adds
+    ``(s / sigma_p)^2 (theta_rim - theta_0)^2``: ``fov_weight = s / (sigma_p sqrt N)``.
+    """
+    s = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-9)
+    n = max(int(diagnostics.get("n_points") or 1), 1)
+    return s / (math.radians(float(fov_tol_deg)) * math.sqrt(n))
+
+
+#: an unflagged result's disc-mean 2-sigma pixel uncertainty stays below this (px): the accuracy a
+#: user can take as "usable" (the issue's bar for a real photo)
+MAX_SIGMA2_PX = 2.0
+
+
+def observability(lens, diagnostics, *, n=48, fd_step=1e-6):
+    """How well the fit determines the lens: the field of its statistical uncertainty.
+
+    The fit's parameter covariance (``x_cov``: model vector and centre) is
+    propagated, by central differences of the rays, to every pixel of a grid
+    over the lens's image circle inside the frame: ``sigma_arcmin`` (the RMS
+    angle by which the ray of a pixel is uncertain) and ``sigma_px`` (the same
+    through ``project_jacobian``, in pixels).  The rotation of a Manhattan fit
+    is a nuisance and left out.
+
+    Returns
+    -------
+    dict
+        ``rim_theta_deg`` and ``rim_theta_sigma_deg`` (the field angle at the
+        circle and its standard error), ``sigma_arcmin_mean``/``_max``,
+        ``sigma_px_mean``/``_p95``, ``statistical`` (True: residuals treated as
+        independent; systematic errors are not in it).
+    """
+    cov = np.asarray(diagnostics.get("x_cov", []), float)
+    lay = diagnostics.get("x_layout") or {}
+    nm, nc = int(lay.get("model", 0)), int(lay.get("centre", 0))
+    out = {"rim_theta_deg": diagnostics.get("rim_theta_deg"), "statistical": True}
+    if cov.size == 0 or nm == 0:
+        return out
+    cx0, cy0, R = diagnostics["circle"]
+    x = np.asarray(diagnostics["x"], float)[:nm + nc]
+    C = cov[:nm + nc, :nm + nc]
+    w, h = lens.image_size
+    px = disc_grid(lens, n)
+    px = px[(px[:, 0] >= 0) & (px[:, 1] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] <= h - 1)]
+    ang = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+    rim = np.stack([cx0 + R * np.cos(ang), cy0 + R * np.sin(ang)], 1)
+    pts = np.concatenate([px, rim])
+    cls = type(lens)
+
+    def rays(xx):
+        pp = (cx0 + R * xx[nm], cy0 + R * xx[nm + 1]) if nc else tuple(lens.principal_point)
+        d, ok = cls.from_vector(xx[:nm], lens.image_size, pp, R).rays(pts[:, 0], pts[:, 1])
+        return d, ok
+
+    d0, ok0 = rays(x)
+    G = np.empty((len(pts), 3, len(x)))
+    for k in range(len(x)):  # one column per parameter (a handful), vectorised over pixels
+        e = np.zeros_like(x)
+        e[k] = fd_step * max(1.0, abs(x[k]))
+        dp, okp = rays(x + e)
+        dm, okm = rays(x - e)
+        ok0 &= okp & okm
+        G[:, :, k] = (dp - dm) / (2 * e[k])
+    cov_d = np.einsum("nik,kl,njl->nij", G, C, G)
+    sig_ang = np.sqrt(np.maximum(np.trace(cov_d, axis1=1, axis2=2), 0.0))
+    th = field_angle(d0)
+    sig_th = np.sqrt(np.maximum(np.einsum("nk,kl,nl->n", _dtheta(d0, G), C, _dtheta(d0, G)), 0.0))
+    ok = ok0 & np.all(np.isfinite(G), axis=(1, 2))
+    npx = len(px)
+    body, rim_ok = ok[:npx], ok[npx:]
+    if np.any(rim_ok):
+        out["rim_theta_deg"] = float(np.degrees(np.mean(th[npx:][rim_ok])))
+        out["rim_theta_sigma_deg"] = float(np.degrees(np.mean(sig_th[npx:][rim_ok])))
+    if np.any(body):
+        _, Jd, _, jok = lens.project_jacobian(d0[:npx][body])
+        cov_p = np.einsum("nai,nij,nbj->nab", Jd[jok], cov_d[:npx][body][jok], Jd[jok])
+        sig_px = np.sqrt(np.maximum(np.trace(cov_p, axis1=1, axis2=2), 0.0))
+        out.update(sigma_arcmin_mean=float(np.mean(sig_ang[:npx][body]) * ARCMIN),
+                   sigma_arcmin_max=float(np.max(sig_ang[:npx][body]) * ARCMIN),
+                   sigma_px_mean=float(np.mean(sig_px)), sigma_px_p95=float(np.percentile(sig_px, 95)))
+    return out
+
+
+def _dtheta(d, G):
+    """d theta / d parameters from the ray derivatives ``G`` (n, 3, p)."""
+    rho = np.hypot(d[:, 0], d[:, 1])
+    # theta = atan2(rho, z): d theta = (z d rho - rho dz) / (rho^2 + z^2), d rho = (x dx + y dy) / rho
+    drho = (d[:, 0, None] * G[:, 0] + d[:, 1, None] * G[:, 1]) / np.maximum(rho, 1e-12)[:, None]
+    return (d[:, 2, None] * drho - rho[:, None] * G[:, 2]) / (rho * rho + d[:, 2] * d[:, 2])[:, None]
+
+
+#: chi-square increase along the valley still consistent with the data (2 sigma)
+VALLEY_CHI2 = 4.0
+VALLEY_A = np.geomspace(0.5, 2.0, 49)
+
+
+def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
+    """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
+
+    The one degeneracy of straightness is global and curved, so no local
+    covariance sees it: the rays of the fitted curves are mapped along it and
+    what can tell ``a`` from 1 is re-evaluated.  Straightness cannot (a linear
+    map keeps every great circle; measured in radians it only rescales the
+    noise, which is what makes a fit slide), so the chi-square along the
+    valley is the orthogonality of the fitted structure's vanishing
+    directions, ``N (asin v_a . v_b)^2 / s^2`` (``N`` points, ``s`` the fit's
+    residual, rad), plus a prior ``(theta_deg, sigma_deg)`` on the field angle
+    at the circle.  The admissible interval is where it rises by at most
+    :data:`VALLEY_CHI2` (2 sigma), its ends found by bisection.
+
+    Returns
+    -------
+    dict
+        ``a_range`` (the admissible interval of ``a`` around 1),
+        ``a_range_open`` (an end reached the grid's edge: "at least"),
+        ``valley_px_2sigma`` and ``valley_arcmin_2sigma`` (mean pixel and
+        angular displacement of the rays inside the image circle and the
+        frame at the interval's farther end).
+    """
+    pts = np.concatenate(curves.curves)
+    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(curves.curves)])
+    d, ok = lens.unproject(pts)
+    d, idx = d[ok], idx[ok]
+    ids, idx = np.unique(idx, return_inverse=True)
+    fams = np.asarray(curves.families)[ids]
+    n_c = len(ids)
+    sigma = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-9)
+    N = len(d)
+    labels = [int(v) for v in diagnostics.get("families_used", [])] if diagnostics.get("manhattan") else []
+    labels = [l for l in labels if np.count_nonzero(fams == l) >= 2]
+    rim = diagnostics.get("rim_theta_deg")
+
+    def chi2(a):
+        c = 0.0
+        if len(labels) >= 2:
+            _, poles = great_circle_residuals(valley_map(d, a), idx, n_c)
+            vd = vanishing_directions(poles, fams, labels)
+            c += N * float(np.sum(orthogonality_residuals(vd) ** 2)) / sigma ** 2
+        if prior is not None and rim is not None:
+            t = math.atan2(a * math.sin(math.radians(rim)), math.cos(math.radians(rim)))
+            c += ((math.degrees(t) - prior[0]) / prior[1]) ** 2
+        return c
+
+    c0 = chi2(1.0)
+
+    def end(direction):
+        """The farthest admissible ``a`` from 1 towards the grid's ``direction`` end, and whether it is the edge."""
+        grid = a_values[a_values > 1.0] if direction > 0 else a_values[a_values < 1.0][::-1]
+        inside = 1.0
+        for a in grid:  # walk out until the chi-square rises past the bound, then bisect (in log a)
+            if chi2(a) - c0 > VALLEY_CHI2:
+                lo, hi = math.log(inside), math.log(a)
+                for _ in range(12):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if chi2(math.exp(mid)) - c0 <= VALLEY_CHI2 else (lo, mid)
+                return math.exp(lo), False
+            inside = a
+        return inside, True
+
+    a_lo, open_lo = end(-1)
+    a_hi, open_hi = end(+1)
+    g = disc_grid(lens, 48)
+    w, h = lens.image_size
+    g = g[(g[:, 0] >= 0) & (g[:, 1] >= 0) & (g[:, 0] <= w - 1) & (g[:, 1] <= h - 1)]
+    r, rok = lens.unproject(g)
+    g, r = g[rok], r[rok]
+    worst_px, worst_am = 0.0, 0.0
+    for a in (a_lo, a_hi):
+        q, qok = lens.project(valley_map(r, a))
+        if np.any(qok):
+            worst_px = max(worst_px, float(np.mean(np.hypot(*(q[qok] - g[qok]).T))))
+            worst_am = max(worst_am, float(np.mean(ray_angle(r[qok], valley_map(r[qok], a))) * ARCMIN))
+    return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
+            "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
+
+
+def judge(obs, circle_method, circle_measurement, prior):
+    """The flags of a result: one line each, with what would settle it."""
+    flags = []
+    s2 = max(2.0 * float(obs.get("sigma_px_mean", 0.0) or 0.0), float(obs.get("valley_px_2sigma", 0.0) or 0.0))
+    if not np.isfinite(s2) or s2 > MAX_SIGMA2_PX:
+        cue = ("another photo of the same camera, or a target tilted against the optical axis"
+               if prior is not None else
+               "the lens's nominal field of view (--fov DEG), another photo of the same camera, or a target "
+               "tilted against the optical axis")
+        a_lo, a_hi = obs.get("a_range", (float("nan"), float("nan")))
+        flags.append(f"the lines do not determine the lens: 2-sigma uncertainty {s2:.3g} px (disc mean; the "
+                     f"valley scale a in [{a_lo:.3g}, {a_hi:.3g}]{' or wider' if obs.get('a_range_open') else ''}, "
+                     f"rim field angle {obs.get('rim_theta_deg', float('nan')):.2f} deg); would settle it: {cue}")
+    if circle_method == "full-frame":
+        why = (circle_measurement or {}).get("reason") or "no rim in the image"
+        if prior is None:
+            flags.append(f"full-frame image: no image circle ({why}), so nothing but the lines fixes the field "
+                         f"of view; would settle it: the lens's diagonal field of view (--fov DEG)")
+    return flags
+
+
 def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
-              min_length_px=None, max_points_per_curve=None, refine=False, holdout=0.0, check=True,
-              seed=0) -> Calibration:
+              fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
+              holdout=0.0, check=True, observe=True, seed=0) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
 
     Parameters
@@ -203,14 +430,20 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
         A line solver of :data:`solvers.registry.SOLVERS` (default the
         well-posed ``paper+manhattan``; ``paper`` is the paper's own).
     circle : 'auto', 'tangent', (cx, cy, R), 'CX,CY,R' or None
-        The image circle: the robust rim fit (an image without one is an
-        error), the paper's tangent method, a given circle, or None to let
-        the extraction look for one and fall back to the whole frame.
+        The image circle: measured (:func:`solvers.circle.image_circle`; a
+        circle the evidence does not support makes the image full-frame), the
+        paper's tangent method, a given circle, or None to let the extraction
+        look for one and fall back to the whole frame.
     mode : 'auto', 'ridge' or 'edge'
         Extraction of thin-line centres or step edges.
-    fov_deg : float, optional
-        The nominal field of view: the extraction's and the solver's starting
-        guess, and the collapse check. None: the solver's default.
+    fov_deg, fov_tol_deg : float, optional
+        The lens's nominal field of view across the image circle (the frame
+        diagonal for a full-frame image), from its data sheet, used as a
+        Gaussian prior of standard deviation ``fov_tol_deg`` on the field
+        angle at the circle (:func:`prior_weight`). None: no prior.
+    nominal_fov_deg : float, optional
+        The extraction's and the solver's starting guess and the collapse
+        check (None: the solver's default, 185).
     min_length_px : float, optional
         Drop extracted curves shorter than this.
     max_points_per_curve : int, optional
@@ -223,6 +456,9 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
         (:func:`split_holdout`), for a held-out residual.
     check : bool
         Refuse degenerate curves before fitting (:func:`check_degenerate`).
+    observe : bool
+        Propagate the fit's uncertainty (:func:`observability`) and flag what
+        the data cannot determine (:func:`judge`).
     seed : int
         Seed of the RANSAC steps and of the held-out split.
 
@@ -232,21 +468,29 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     """
     if image is None and curves is None:
         raise UsageError("calibrate needs an image or curves")
+    if fov_deg is not None and not (0 < float(fov_deg) <= 360 and float(fov_tol_deg) > 0):
+        raise UsageError(f"--fov must be in (0, 360] deg with a tolerance > 0, got {fov_deg} +- {fov_tol_deg}")
+    nominal = nominal_fov_deg if nominal_fov_deg is not None else fov_deg
     t = {}
     t0 = time.perf_counter()
     spec = circle_spec(circle)
-    circ, method = None, None
+    circ, method, measured = None, None, None
     if image is not None and spec is not None and (curves is None or isinstance(spec, tuple) or spec == "tangent"
                                                    or curves.circle is None):
-        circ, method = find_circle(image, spec, seed)
+        circ, method, measured = find_circle(image, spec, seed)
     t["circle_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     extracted = curves is None
     if extracted:
-        kw = {} if fov_deg is None else {"fov_deg": float(fov_deg)}
-        curves = extract.extract_curves(image, circ, min_length_px=min_length_px, seed=seed, mode=mode, **kw)
-        if circ is None and curves.circle is not None:
+        kw = {} if nominal is None else {"fov_deg": float(nominal)}
+        full_frame = method == "full-frame"
+        curves = extract.extract_curves(image, circ, min_length_px=min_length_px, seed=seed, mode=mode,
+                                        find_circle=not full_frame, **kw)
+        if full_frame:
+            circ = frame_circle(curves.image_size)
+            curves.circle = circ
+        elif circ is None and curves.circle is not None:
             circ, method = tuple(curves.circle), "extraction"
     elif circ is not None:
         curves.circle = tuple(circ)
@@ -254,22 +498,36 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
         circ, method = tuple(curves.circle), "truth"
     t["lines_s"] = time.perf_counter() - t0
 
-    fitted, held = split_holdout(curves, holdout, seed)
-    if check:
-        check_degenerate(fitted, solver, _centre(curves, circ))
+    def fit(cs):
+        fitted, held = split_holdout(cs, holdout, seed)
+        if check:
+            check_degenerate(fitted, solver, _centre(cs, circ))
+        res = _solve(solver, fitted, nominal, max_points_per_curve)
+        check_fit(res, solver, nominal)
+        if fov_deg is not None:
+            res = _solve(solver, fitted, nominal, max_points_per_curve,
+                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)))
+            check_fit(res, solver, nominal)
+        return res, fitted, held
+
     t0 = time.perf_counter()
-    res = _solve(solver, fitted, fov_deg, max_points_per_curve)
+    res, fitted, held = fit(curves)
     t["solve_s"] = time.perf_counter() - t0
-    check_fit(res, solver, fov_deg)
     first = None
     if refine and extracted:
         t0 = time.perf_counter()
         first = res.diagnostics
         curves = extract.refine_with_lens(curves, res.lens, seed=seed)
-        fitted, held = split_holdout(curves, holdout, seed)
-        if check:
-            check_degenerate(fitted, solver, _centre(curves, circ))
-        res = _solve(solver, fitted, fov_deg, max_points_per_curve)
+        res, fitted, held = fit(curves)
         t["refine_s"] = time.perf_counter() - t0
-        check_fit(res, solver, fov_deg)
-    return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t)
+    obs, flags = {}, []
+    if observe:
+        t0 = time.perf_counter()
+        obs = observability(res.lens, res.diagnostics)
+        prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
+        obs.update(valley_probe(res.lens, fitted, res.diagnostics, prior))
+        if fov_deg is not None:
+            obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
+        flags = judge(obs, method, measured, fov_deg)
+        t["observe_s"] = time.perf_counter() - t0
+    return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t, flags, obs, measured)

@@ -74,8 +74,6 @@ def _paper(manhattan, fov):
     def run(curves, **opt):
         if fov:
             opt.setdefault("fov_deg", 185.0)
-        elif opt.get("fov_deg") is not None:
-            raise UsageError("fov_deg is for the +fov solvers")
         return fit_curves(curves, "paper_poly", manhattan=manhattan, **opt)
     return run
 

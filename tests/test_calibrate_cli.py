@@ -52,7 +52,8 @@ def test_calibrate_synthetic_room(room_png, tmp_path, capsys):
         assert (out / f).is_file()
     est = lens.load(str(out / "model.json"))
     d = json.loads((out / "diagnostics.json").read_text())
-    assert d["solver"] == "paper+manhattan" and d["circle"]["method"] == "robust"
+    assert d["solver"] == "paper+manhattan" and d["circle"]["method"] == "auto (full)"
+    assert d["circle"]["measurement"]["confident"] and d["status"] == "ok" and not d["flags"]
     assert d["lines"]["n_curves"] >= 30                         # measured 59
     e = angular_error(m, est)
     assert e["mean"] < 20.0      # measured 6.7 arcmin at 320 px (1 px = 55 arcmin)
@@ -63,10 +64,13 @@ def test_calibrate_paper_solver_runs(room_png, tmp_path, capsys):
     p, m = room_png
     rc, err = _run(["calibrate", str(p), "--solver", "paper", "--no-correct", "--out", str(tmp_path / "o")],
                    capsys)
-    assert rc == 0, err
-    # the paper's exact method runs (its result slides along the ambiguity valley: measured
-    # 627 arcmin mean error here, see method.md; not asserted)
+    # the paper's exact method runs, but its result slides along the ambiguity valley (measured
+    # 627 arcmin mean error here, see method.md): flagged, exit 3, the model and diagnostics written
+    assert rc == 3 and err and all(e.startswith("flagged: ") for e in err), err
+    assert "--fov" in err[0] and "valley" in err[0]
     assert lens.load(str(tmp_path / "o" / "model.json")).name == "paper_poly"
+    d = json.loads((tmp_path / "o" / "diagnostics.json").read_text())
+    assert d["status"] == "flagged" and d["observability"]["valley_px_2sigma"] > 2.0
 
 
 def test_missing_and_unreadable_image(tmp_path, capsys):
@@ -82,7 +86,8 @@ def test_no_image_circle(tmp_path, capsys):
     p = tmp_path / "flat.png"
     cv2.imwrite(str(p), np.full((200, 200), 120, np.uint8))
     rc, err = _run(["calibrate", str(p), "--out", str(tmp_path / "o")], capsys)
-    assert rc == 2 and len(err) == 1 and "no image circle" in err[0]
+    # no rim: a full-frame image, and with no lines in it one clear error
+    assert rc == 2 and len(err) == 1 and "fewer than three usable curves" in err[0]
     rc, err = _run(["calibrate", str(p), "--circle", "1,2", "--out", str(tmp_path / "o")], capsys)
     assert rc == 2 and len(err) == 1 and "--circle" in err[0]
 

@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import os
+import sys
 import time
 
 import cv2
@@ -42,8 +43,13 @@ EPILOG = """examples:
   python -m harness calibrate render/image.png --lines render/truth.json --out out/cal_truth
   python -m harness calibrate photo.jpg --circle 512,384,600 --solver equidistant --out out/photo
 
-exit codes: 0 ok; 2 bad or degenerate input (unreadable image, no image circle, fewer than
-three usable curves, all curves through the centre, too few families for the solver)."""
+  python -m harness calibrate photo.jpg --fov 185 --out out/photo   # the data sheet's field of view as a prior
+
+exit codes: 0 ok; 2 bad or degenerate input (unreadable image, fewer than three usable curves,
+all curves through the centre, too few families for the solver, no valid lens); 3 flagged: the
+model and diagnostics are written, but the data cannot determine the lens (a full-frame image
+without a field of view, a camera looking along the scene's axes, a single frontal target):
+the one line printed says what would settle it (another photo, --fov, a tilted target)."""
 
 
 def register(sub):
@@ -65,7 +71,12 @@ def register(sub):
                         "tangent method) or CX,CY,R in pixels")
     p.add_argument("--mode", default="auto", choices=("auto", "ridge", "edge"),
                    help="extraction: thin-line centres (ridge), step edges (edge) or chosen (auto)")
-    p.add_argument("--fov", type=float, default=185.0,
+    p.add_argument("--fov", type=float, default=None,
+                   help="the lens's nominal field of view from its data sheet (deg, across the image circle; "
+                        "the frame diagonal for a full-frame image), used as a prior of +- --fov-tol")
+    p.add_argument("--fov-tol", type=float, default=1.0,
+                   help="1-sigma tolerance of --fov (deg, default 1)")
+    p.add_argument("--start-fov", type=float, default=185.0,
                    help="nominal field of view of the initial lens guess, for the extraction and the "
                         "solver's start (deg, default 185)")
     p.add_argument("--min-length", type=float, default=None,
@@ -130,8 +141,8 @@ def write_corrected(img, lens_model, out):
 
 
 def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
-              fov_deg=185.0, min_length_px=None, max_points_per_curve=200, refine=False, correct=True,
-              seed=0) -> dict:
+              fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
+              refine=False, correct=True, seed=0) -> dict:
     """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
 
     Returns the diagnostics dict (also written to ``out``)."""
@@ -146,8 +157,8 @@ def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="a
             raise UsageError(f"--lines {lines} is for a {curves.image_size[0]}x{curves.image_size[1]} image, "
                              f"the image is {w}x{h}")
     cal = pipeline.calibrate(img, curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
-                             min_length_px=min_length_px, max_points_per_curve=max_points_per_curve,
-                             refine=refine, seed=seed)
+                             fov_tol_deg=fov_tol_deg, nominal_fov_deg=start_fov_deg, min_length_px=min_length_px,
+                             max_points_per_curve=max_points_per_curve, refine=refine, seed=seed)
     t = {"read_s": read_s, **cal.timings}
     curves, circ = cal.curves, cal.circle
 
@@ -157,11 +168,14 @@ def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="a
     CurveSet.save(curves, os.path.join(out, "curves.json"))
     fam = curves.families
     diag = {"image": os.path.abspath(image_path), "image_size": [w, h], "solver": solver,
-            "circle": {"method": cal.circle_method, "cx": circ[0], "cy": circ[1], "R": circ[2]},
+            "circle": {"method": cal.circle_method, "cx": circ[0], "cy": circ[1], "R": circ[2],
+                       "measurement": cal.circle_measurement},
             "lines": {"source": lines, "n_curves": len(curves), "n_points": curves.n_points,
                       "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
                       "meta": {k: v for k, v in curves.meta.items() if k not in ("lens_guess",)}},
-            "fit": cal.diagnostics, "first_fit": cal.first_fit, "lens": cal.lens.to_dict()}
+            "fit": {k: v for k, v in cal.diagnostics.items() if k != "x_cov"}, "first_fit": cal.first_fit,
+            "lens": cal.lens.to_dict(), "observability": cal.observability, "flags": cal.flags,
+            "status": "flagged" if cal.flagged else "ok"}
     if correct:
         t0 = time.perf_counter()
         try:
@@ -177,7 +191,8 @@ def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="a
 
 def run(args) -> int:
     d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
-                  fov_deg=args.fov, min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
+                  fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
+                  min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
                   refine=args.refine, correct=not args.no_correct, seed=args.seed)
     f = d["fit"]
     rms = f.get("residual_rms_arcmin")
@@ -185,4 +200,7 @@ def run(args) -> int:
           f" families, circle ({d['circle']['method']}) {d['circle']['cx']:.2f},{d['circle']['cy']:.2f},"
           f"{d['circle']['R']:.2f}; {d['solver']}: residual "
           f"{'n/a' if rms is None else f'{rms:.3f}'} arcmin -> {os.path.join(args.out, 'model.json')}")
+    if d["flags"]:  # one line: what the data cannot determine and what would settle it
+        print("flagged: " + " | ".join(d["flags"]), file=sys.stderr)
+        return 3
     return 0
