@@ -204,7 +204,7 @@ def _check_ocam_file(path, max_invpol_px):
 
 
 def test_ocamcalib_file_round_trip():
-    m = _check_ocam_file(DATA / "calib_results_Ladybug_from_JarnoRalli.txt", 0.05)
+    m = _check_ocam_file(DATA / "real" / "ladybug" / "calib_results_Ladybug_from_JarnoRalli.txt", 0.05)
     assert m.image_size == (1024, 768)
     assert m.principal_point == pytest.approx((505.480427, 381.777786))
     # saved as project JSON and read back: identical model
