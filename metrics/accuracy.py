@@ -8,6 +8,12 @@ report angles in arcminutes.
   binned by true field angle; raw, or after the best global rotation (the
   solvers' camera frame is only defined up to one).
 * :func:`centre_error_px` — distance between the principal points.
+* :func:`pixel_error` — the same comparison in pixels: where the recovered
+  lens images each true (rotation-aligned) ray, minus the pixel it came from.
+* :func:`disc_pixels` — the grid of the true disc, cut at a field angle and
+  optionally to the image frame.
+* :func:`published_score` — a lens recovered from a real photograph against
+  the photo's published calibration (angles and pixels up to 85 deg, centres).
 * :func:`spherical_residual` — RMS distance of curve points, mapped by a lens
   to the sphere, to their curves' best great circles.
 * :func:`approximation_floor` — the error of the best member of a model
@@ -92,6 +98,141 @@ def centre_error_px(true_lens, est_lens):
     """Distance (px) between the true and the recovered principal point."""
     (a, b), (c, d) = true_lens.principal_point, est_lens.principal_point
     return float(math.hypot(c - a, d - b))
+
+
+def disc_pixels(true_lens, n=256, max_field_deg=None, in_frame=False):
+    """The :func:`disc_grid` pixels of the true lens, cut at a field angle and to the frame.
+
+    Parameters
+    ----------
+    true_lens : LensModel
+    n : int
+        Grid points across the true circle's diameter.
+    max_field_deg : float or None
+        Keep pixels whose true ray is at most this far from the axis (deg).
+    in_frame : bool
+        Keep only pixels inside the image rectangle (``-0.5 <= u <= w - 0.5``,
+        ``-0.5 <= v <= h - 0.5``): a calibration fitted to a photograph says
+        nothing about the disc beyond its frame.
+
+    Returns
+    -------
+    (M, 2) float array of pixels.
+    """
+    px = disc_grid(true_lens, n)
+    keep = np.ones(len(px), bool)
+    if max_field_deg is not None:
+        a, ok = true_lens.unproject(px)
+        keep &= ok & (np.degrees(field_angle(np.nan_to_num(a))) <= max_field_deg)
+    if in_frame:
+        w, h = true_lens.image_size
+        keep &= (px[:, 0] >= -0.5) & (px[:, 0] <= w - 0.5) & (px[:, 1] >= -0.5) & (px[:, 1] <= h - 0.5)
+    return px[keep]
+
+
+def rotation_angle_deg(Q):
+    """Angle (deg) of the rotation matrix ``Q`` (0 for the identity)."""
+    c = 0.5 * (float(np.trace(np.asarray(Q, float))) - 1.0)
+    return float(np.degrees(math.acos(min(1.0, max(-1.0, c)))))
+
+
+def pixel_error(true_lens, est_lens, n=256, align_rotation=True, max_field_deg=85.0, pixels=None):
+    """Pixel distance between each pixel and where the recovered lens images its true ray.
+
+    For each pixel ``p`` with true ray ``a`` the error is
+    ``|est.project(Q^T a) - p|``, ``Q`` the best global rotation of
+    :func:`angular_error` (``Q b ~ a`` for the recovered rays ``b``; the
+    identity when not aligned): the image-space size of the angular error.
+
+    Parameters
+    ----------
+    true_lens, est_lens : LensModel
+    n : int
+        Grid points across the true circle's diameter (see :func:`disc_grid`).
+    align_rotation : bool
+        Compare after the best global rotation (an intrinsic calibration
+        leaves the camera frame's rotation free).
+    max_field_deg : float or None
+        Only pixels whose true ray is within this angle of the axis (deg).
+    pixels : (M, 2) array or None
+        Evaluate at these pixels instead of the grid.
+
+    Returns
+    -------
+    dict
+        ``mean``, ``p95``, ``max`` (px, over the pixels whose aligned ray the
+        recovered lens can project), ``coverage`` (that fraction of the
+        pixels scored), ``n``, ``rotation`` (3x3 list) and ``rotation_deg``
+        (its angle).
+    """
+    px = disc_grid(true_lens, n) if pixels is None else np.asarray(pixels, float).reshape(-1, 2)
+    a, ok_t = true_lens.unproject(px)
+    if max_field_deg is not None:
+        ok_t &= np.degrees(field_angle(np.nan_to_num(a))) <= max_field_deg
+    px, a = px[ok_t], a[ok_t]
+    nan = float("nan")
+    if not len(px):
+        return {"mean": nan, "p95": nan, "max": nan, "coverage": 0.0, "n": 0, "rotation": np.eye(3).tolist(),
+                "rotation_deg": 0.0}
+    Q = np.eye(3)
+    if align_rotation:
+        Q = np.asarray(angular_error(true_lens, est_lens, align_rotation=True, pixels=px)["rotation"])
+    q, ok_e = est_lens.project(a @ Q)  # rows: (Q^T a)^T
+    d = np.hypot(q[ok_e, 0] - px[ok_e, 0], q[ok_e, 1] - px[ok_e, 1])
+    return {"mean": float(np.mean(d)) if d.size else nan,
+            "p95": float(np.percentile(d, 95)) if d.size else nan,
+            "max": float(np.max(d)) if d.size else nan,
+            "coverage": float(np.count_nonzero(ok_e) / len(px)), "n": int(d.size), "rotation": Q.tolist(),
+            "rotation_deg": rotation_angle_deg(Q)}
+
+
+def published_score(published, est_lens, circle=None, n=256, max_field_deg=85.0, in_frame=True):
+    """Score a lens recovered from a real photograph against its published calibration.
+
+    Both errors are taken after the best global rotation (a published
+    intrinsic calibration fixes no camera rotation; OCamCalib's affine part
+    can carry one about the axis), over the published lens's disc up to
+    ``max_field_deg`` and, by default, inside the image frame
+    (:func:`disc_pixels`).
+
+    Parameters
+    ----------
+    published : LensModel
+        The published calibration (e.g. :func:`core.lens.load_ocamcalib` with
+        a FOV that covers ``2 max_field_deg``).
+    est_lens : LensModel
+        The recovered lens.
+    circle : (cx, cy, R) or None
+        The image circle the pipeline found (scored against the published
+        principal point when given).
+    n : int
+        Grid points across the published circle's diameter.
+    max_field_deg : float
+        Field angle (deg) the scoring stops at.
+    in_frame : bool
+        Score only pixels inside the image.
+
+    Returns
+    -------
+    dict
+        ``centre_err_px`` (recovered vs published principal point),
+        ``circle_centre_err_px`` (circle centre vs published principal point,
+        None without a circle), ``mean_pub_arcmin``, ``p95_pub_arcmin``,
+        ``mean_pub_px``, ``p95_pub_px``, ``coverage_pub`` (fraction of the
+        scored pixels the recovered lens maps), ``rotation_pub_deg`` (angle of
+        the aligning rotation), ``n_pub`` (pixels scored).
+    """
+    px = disc_pixels(published, n, max_field_deg=max_field_deg, in_frame=in_frame)
+    ea = angular_error(published, est_lens, align_rotation=True, pixels=px)
+    ep = pixel_error(published, est_lens, align_rotation=True, max_field_deg=None, pixels=px)
+    cc = None
+    if circle is not None:
+        (pu, pv), (cu, cv) = published.principal_point, circle[:2]
+        cc = float(math.hypot(cu - pu, cv - pv))
+    return {"centre_err_px": centre_error_px(published, est_lens), "circle_centre_err_px": cc,
+            "mean_pub_arcmin": ea["mean"], "p95_pub_arcmin": ea["p95"],
+            "mean_pub_px": ep["mean"], "p95_pub_px": ep["p95"], "coverage_pub": ea["coverage"],
+            "rotation_pub_deg": rotation_angle_deg(ea["rotation"]), "n_pub": int(len(px))}
 
 
 def curve_rays(lens, curves):

@@ -87,6 +87,22 @@ _ALL = [
            title="pan flicker ratio (1 = ground truth)"),
     Metric("magnification_median", "median magnification", "", None,
            title="median magnification over the scored pixels"),
+    # real photographs, against the published calibration (over its disc up to 85 deg inside the frame,
+    # rotation-aligned); not gated (GATED has no "real"): the tolerances are those a gate would use
+    Metric("circle_centre_err_px", "circle centre err px", "px", "lower", 0.5, 0.3, 0.0,
+           "image-circle centre vs the published principal point"),
+    Metric("mean_pub_arcmin", "mean ′ vs published", "arcmin", "lower", 1.0, 0.3, 0.0,
+           "mean angular error vs the published calibration (rot.-aligned, <= 85 deg)", log=True),
+    Metric("p95_pub_arcmin", "p95 ′ vs published", "arcmin", "lower", 2.0, 0.3, 0.0,
+           "95th-percentile angular error vs the published calibration (rot.-aligned, <= 85 deg)", log=True),
+    Metric("mean_pub_px", "mean px vs published", "px", "lower", 0.1, 0.3, 0.0,
+           "mean pixel error vs the published calibration (rot.-aligned, <= 85 deg)", log=True),
+    Metric("p95_pub_px", "p95 px vs published", "px", "lower", 0.2, 0.3, 0.0,
+           "95th-percentile pixel error vs the published calibration (rot.-aligned, <= 85 deg)", log=True),
+    Metric("rotation_pub_deg", "rotation °", "deg", None,
+           title="angle of the rotation aligning the recovered rays with the published ones"),
+    Metric("rim_theta_sigma_deg", "rim θ σ °", "deg", "lower",
+           title="standard error of the field angle at the image circle (the pipeline's observability)"),
 ]
 
 #: every metric by record key, in registry order
@@ -99,6 +115,8 @@ TABLES = {
     "correction": ("psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change",
                    "flicker_ratio"),
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
+    "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
+             "rim_theta_sigma_deg"),
 }
 
 #: the metrics the regression gate tracks per task kind (tolerances on each :class:`Metric`)
