@@ -1,6 +1,6 @@
 """Suites: TOML files that expand into the tasks of a run.
 
-A suite has up to three sections, each a cartesian product::
+A suite has up to four sections, each a cartesian product::
 
     name = "default"
     [render]                       # shared by every task
@@ -32,9 +32,23 @@ A suite has up to three sections, each a cartesian product::
     methods = ["nearest", "bilinear"]
     frames = 4                     # camera-motion frames for flicker (0: none)
 
+    [real]                         # real photographs vs their published calibration
+    dir = "../shared/data/real/urban_back"   # photos and calibration relative to it
+    photos = ["imgBack1.jpg", ["imgBack1.jpg", "imgBack5.jpg"]]  # a path: one photo; a list: a group
+    calibration = "calib_results_Fisheye2_toolboxdir.txt"          # OCamCalib calib_results.txt
+    solvers = ["paper+manhattan"]
+    camera = "urban_back"          # label (default: the calibration's folder name)
+    calibration_fov = 180.0        # FOV the published lens is loaded with (covers 2 max_field_deg)
+    max_field_deg = 85.0           # scored up to this field angle
+
 A section may be repeated as an array of tables (``[[calibration]]``) and
 may override ``size``, ``spp``, ``seed`` and ``lens_fov`` (the ground-truth
 lens's FOV) for its own tasks; in ``[correction]``, ``fov`` is the view's.
+``[real]`` renders nothing and takes none of them.  Its paths (``dir``, then
+each photo and the calibration) are relative to the repository root unless
+absolute, and are resolved when the task runs: a photo or calibration that
+is absent then (the GPL-2 sets in ``../shared``) makes its task a recorded
+skip, not a failure.
 Built-in suites live in ``harness/suites/NAME.toml``; any other value is a
 path.  Every name is checked against its registry before anything runs.
 """
@@ -43,6 +57,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import posixpath
 
 import tomllib
 
@@ -65,7 +80,10 @@ SECTION_KEYS = {
     "circle": {"scenes", "lenses", "methods"},
     "correction": {"scenes", "lenses", "lens_sources", "views", "fov", "scales", "methods", "frames",
                    "motion_px", "calib_noise_px"},
+    "real": {"dir", "photos", "calibration", "solvers", "camera", "calibration_fov", "max_field_deg"},
 }
+#: sections that render nothing (no ``size``/``spp``/``seed``/``lens_fov`` overrides)
+NO_RENDER = {"real"}
 
 
 def builtin_suites() -> list[str]:
@@ -103,11 +121,11 @@ def load_suite(name_or_path: str) -> dict:
         if k not in RENDER_KEYS:
             raise UsageError(f"{path}: [render] unknown key {k!r}; valid: {', '.join(RENDER_KEYS)}")
     for sec, keys in SECTION_KEYS.items():
+        allowed = keys if sec in NO_RENDER else keys | set(SECTION_RENDER_KEYS)
         for part in sections(data, sec):
             for k in part:
-                if k not in keys and k not in SECTION_RENDER_KEYS:
-                    raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: "
-                                     f"{', '.join(sorted(keys | set(SECTION_RENDER_KEYS)))}")
+                if k not in allowed:
+                    raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: {', '.join(sorted(allowed))}")
     validate(data, path)
     return data
 
@@ -159,6 +177,9 @@ def _check_render(path, sec, r):
 
 
 def _validate_section(path, sec, s, render, reg):
+    if sec == "real":
+        _validate_real(path, s, reg)
+        return
     _check_render(path, sec, render)
     fov = render["fov"]
     _check_names(path, sec, "scenes", _as_list(s.get("scenes", [])), reg["scenes"])
@@ -189,6 +210,38 @@ def _validate_section(path, sec, s, render, reg):
         fr = s.get("frames", 0)
         if not isinstance(fr, int) or fr < 0 or fr == 1:
             raise UsageError(f"{path}: [{sec}] frames must be 0 or >= 2, got {fr!r}")
+
+
+def _validate_real(path, s, reg):
+    """A ``[real]`` section: photo entries, the calibration path, solvers, the scoring angles."""
+    sec = "real"
+    for k in ("dir", "calibration", "camera"):
+        if k in s and (not isinstance(s[k], str) or not s[k]):
+            raise UsageError(f"{path}: [{sec}] {k} must be a non-empty string, got {s[k]!r}")
+    if "calibration" not in s:
+        raise UsageError(f"{path}: [{sec}] needs a calibration (the published calib_results.txt)")
+    photos = s.get("photos")
+    if not isinstance(photos, list) or not photos:
+        raise UsageError(f"{path}: [{sec}] photos must be a non-empty list (a path: one photo; a list of "
+                         f"paths: a group of photos of one camera), got {photos!r}")
+    for p in photos:
+        group = p if isinstance(p, list) else [p]
+        if not group or not all(isinstance(x, str) and x for x in group):
+            raise UsageError(f"{path}: [{sec}] photos: each entry is a path or a non-empty list of paths, "
+                             f"got {p!r}")
+    _check_names(path, sec, "solvers", _as_list(s.get("solvers", ["paper+manhattan"])), reg["solvers"])
+    mf = s.get("max_field_deg", 85.0)
+    if not isinstance(mf, (int, float)) or isinstance(mf, bool) or not (0.0 < mf < 180.0):
+        raise UsageError(f"{path}: [{sec}] max_field_deg must be in (0, 180) deg, got {mf!r}")
+    fov = s.get("calibration_fov", 180.0)
+    if not isinstance(fov, (int, float)) or isinstance(fov, bool) or not (2 * mf <= fov <= 360.0):
+        raise UsageError(f"{path}: [{sec}] calibration_fov must be in [2 max_field_deg, 360] = "
+                         f"[{2 * mf:g}, 360] deg, got {fov!r}")
+
+
+def _real_path(root, p):
+    """``p`` joined to the section's ``dir`` (both as written: resolved against the repository at run time)."""
+    return p if posixpath.isabs(p) else posixpath.normpath(posixpath.join(root, p))
 
 
 def registries() -> dict:
@@ -230,6 +283,17 @@ def expand(data: dict) -> list[dict]:
                           "method": method, "frames": int(co.get("frames", 0)),
                           "motion_px": float(co.get("motion_px", 0.1)),
                           "calib_noise_px": float(co.get("calib_noise_px", 0.1))})
+    for re_ in sections(data, "real"):
+        root = re_.get("dir", ".")
+        calib = _real_path(root, re_["calibration"])
+        camera = re_.get("camera") or posixpath.basename(posixpath.dirname(calib)) or calib
+        for entry, solver in itertools.product(re_["photos"], _as_list(re_.get("solvers", ["paper+manhattan"]))):
+            photos = [_real_path(root, p) for p in (entry if isinstance(entry, list) else [entry])]
+            tasks.append({"kind": "real", "camera": camera,
+                          "photo": "+".join(posixpath.splitext(posixpath.basename(p))[0] for p in photos),
+                          "photos": photos, "group": isinstance(entry, list), "calibration": calib,
+                          "calibration_fov": float(re_.get("calibration_fov", 180.0)),
+                          "max_field_deg": float(re_.get("max_field_deg", 85.0)), "solver": solver})
     seen, out = set(), []
     for t in tasks:  # the same task listed by two sections runs once
         k = repr(sorted(t.items()))

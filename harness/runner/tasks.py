@@ -16,6 +16,15 @@ task returns its error text and the sweep goes on.
   (:func:`harness.runner.sweep.sweep_step` does the scoring, for the task's
   lens source only: a recovered-lens task does not correct with the true
   lens).  What it keeps is ``metrics.registry.RECORDED["correction"]``.
+* ``real`` — a real photograph (or a group of photos of one camera) through
+  the one calibration pipeline exactly as ``python -m harness calibrate PHOTO
+  --out DIR`` runs it with its defaults, scored against the photo's published
+  calibration (:func:`metrics.accuracy.published_score`).  The pipeline's
+  verdict is the measurement: ``outcome`` ok / flagged / error (with
+  ``exit_status`` 0 / 3 / 2 as the command would exit, and the one-line
+  ``reason``), or skipped (a photo or the calibration absent, e.g. the GPL-2
+  sets outside the repository) or not yet supported (a group); only a crash
+  fails the task.
 """
 from __future__ import annotations
 
@@ -29,6 +38,7 @@ import numpy as np
 
 from core import lens
 from core import lens as _lens
+from core.errors import USER_ERRORS
 from harness.runner.store import config_hash
 from harness.runner.sweep import SweepCase, sweep_step
 from metrics import accuracy
@@ -348,10 +358,92 @@ def _seq_dir(cfg, view):
     return os.path.join(root, "sequences", config_hash(key))
 
 
+# -- real photographs ----------------------------------------------------------
+#: ``python -m harness calibrate PHOTO --out DIR``'s defaults (tests/test_real_photos.py holds them to the CLI's)
+CALIBRATE_DEFAULTS = {"circle": "auto", "mode": "auto", "fov_deg": 185.0, "min_length_px": None,
+                      "max_points_per_curve": 200, "refine": False, "seed": 0}
+
+#: the repository root: a ``[real]`` task's relative paths are resolved against it
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+class GroupNotSupported(Exception):
+    """A group of photos, which :func:`solvers.pipeline.calibrate` does not take yet."""
+
+
+def repo_path(p: str) -> str:
+    """``p`` resolved against :data:`REPO_ROOT` (absolute paths unchanged)."""
+    return p if os.path.isabs(p) else os.path.normpath(os.path.join(REPO_ROOT, p))
+
+
+def read_photo(path):
+    """The photo as the command line reads it (``cv2.IMREAD_UNCHANGED``, BGR, alpha dropped)."""
+    import cv2
+
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None or img.size == 0:
+        raise RuntimeError(f"cannot read {path}: not an image OpenCV can decode")
+    return img[..., :3] if img.ndim == 3 and img.shape[2] == 4 else img
+
+
+def calibrate_photos(images, solver):
+    """One lens from the photos of one camera, by the pipeline with the command line's defaults.
+
+    A group raises :class:`GroupNotSupported` until the pipeline takes a list of
+    images; then the ``raise`` becomes
+    ``return pipeline.calibrate(images=images, solver=solver, **CALIBRATE_DEFAULTS)``.
+    """
+    if len(images) == 1:
+        return pipeline.calibrate(images[0], solver=solver, **CALIBRATE_DEFAULTS)
+    raise GroupNotSupported(f"a group of {len(images)} photos needs pipeline.calibrate(images=[...]); "
+                            "not yet supported (each photo is a case of its own)")
+
+
+def _one_line(e) -> str:
+    return " ".join(str(e).split())[:500]
+
+
+def task_real(cfg):
+    base = {"n_photos": len(cfg["photos"]), "outcome": None, "exit_status": None, "reason": None, "flags": []}
+    missing = [p for p in [*cfg["photos"], cfg["calibration"]] if not os.path.isfile(repo_path(p))]
+    if missing:
+        return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
+    published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
+    images = [read_photo(repo_path(p)) for p in cfg["photos"]]
+    t0 = time.perf_counter()
+    try:
+        cal = calibrate_photos(images, cfg["solver"])
+    except GroupNotSupported as e:
+        return {**base, "outcome": "not yet supported", "reason": _one_line(e)}
+    except USER_ERRORS as e:  # the command line's "error: ..." and exit code 2
+        return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(e),
+                "calibrate_s": time.perf_counter() - t0}
+    secs = time.perf_counter() - t0
+    # filled by the pipeline's checks (empty until they land): read defensively
+    flags = [_one_line(f) for f in (getattr(cal, "flags", None) or [])]
+    flagged = bool(getattr(cal, "flagged", bool(flags)))
+    obs = dict(getattr(cal, "observability", None) or {})
+    fam = np.asarray(cal.curves.families)
+    cx, cy, R = (float(v) for v in cal.circle[:3]) if cal.circle is not None else (None, None, None)
+    score = accuracy.published_score(published, cal.lens, circle=cal.circle, max_field_deg=cfg["max_field_deg"])
+    return {**base, "outcome": "flagged" if flagged else "ok", "exit_status": 3 if flagged else 0,
+            "reason": "; ".join(flags) if flagged else None, "flags": flags,
+            "circle_cx": cx, "circle_cy": cy, "circle_r": R, "circle_method": cal.circle_method,
+            "n_curves": len(cal.curves), "n_families": int(len(set(fam[fam >= 0].tolist()))),
+            "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
+            "residual_rms_arcmin": cal.diagnostics.get("residual_rms_arcmin"),
+            "converged": cal.diagnostics.get("converged"),
+            "rim_theta_deg": obs.get("rim_theta_deg"), "rim_theta_sigma_deg": obs.get("rim_theta_sigma_deg"),
+            "observability": obs, "timings": dict(cal.timings), "calibrate_s": secs,
+            "published_principal_point": list(published.principal_point),
+            **score, "recovered_lens": cal.lens.to_dict()}
+
+
 def _finite_or_none(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None if v != v else (1e308 if v > 0 else -1e308)
     return v
 
 
-KINDS = {"calibration": task_calibration, "circle": task_circle, "correction": task_correction}
+KINDS = {"calibration": task_calibration, "circle": task_circle, "correction": task_correction,
+         "real": task_real}
