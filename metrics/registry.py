@@ -101,6 +101,8 @@ _ALL = [
            "95th-percentile pixel error vs the published calibration (rot.-aligned, <= 85 deg)", log=True),
     Metric("rotation_pub_deg", "rotation °", "deg", None,
            title="angle of the rotation aligning the recovered rays with the published ones"),
+    Metric("rim_theta_deg", "rim θ °", "deg", None,
+           title="recovered field angle at the image circle (the pipeline's observability)"),
     Metric("rim_theta_sigma_deg", "rim θ σ °", "deg", "lower",
            title="standard error of the field angle at the image circle (the pipeline's observability)"),
 ]
@@ -116,7 +118,7 @@ TABLES = {
                    "flicker_ratio"),
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
     "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-             "rim_theta_sigma_deg"),
+             "rim_theta_deg", "rim_theta_sigma_deg"),
 }
 
 #: the metrics the regression gate tracks per task kind (tolerances on each :class:`Metric`)

@@ -7,6 +7,8 @@ Tables (each row averages the tasks that share its keys):
   truth's own floor and the ratios to it (1.0 = as clean as the true render);
 * the best method per lens source and scale (lowest worse ratio, against the goal);
 * the image-circle / optical-centre methods compared;
+* real photographs: one row per photo (or group) with the calibration
+  pipeline's verdict and its errors against the published calibration;
 * failures, with their error text.
 
 Metric columns and their headers come from :mod:`metrics.registry`
@@ -50,6 +52,26 @@ SECTIONS = [
     ("Image circle and optical centre", "circle", *_section("circle"),
      "Centre and radius errors against the rendered lens's true image circle."),
 ]
+
+
+REAL_TITLE = "Real photographs"
+REAL_BLURB = ("Each photo (or group of one camera's photos) through the calibration pipeline exactly as "
+              "`python -m harness calibrate PHOTO` runs it with its defaults; status is its verdict "
+              "(ok, flagged or error with the exit code the command gives and its reason; skipped when the "
+              "photo is absent, e.g. the GPL-2 sets outside the repository). Errors are against the "
+              "camera's published OCamCalib calibration over its disc up to 85° inside the frame, after the "
+              "best global rotation: the circle centre against the published principal point, the angle "
+              "(′) between recovered and published rays, and the pixel distance between each pixel and "
+              "where the recovered lens images its published ray; rim θ is the recovered field angle at "
+              "the image circle and σ its standard error, when the pipeline reports them.")
+
+
+def real_table():
+    """Columns and headers of the real-photographs table."""
+    metrics = list(TABLES["real"])
+    cols = [*tables.REAL_KEYS, *metrics, *tables.REAL_EXTRA]
+    heads = ["camera", "photo", "solver", "status", *labels(metrics), "curves", "families", "resid. ′"]
+    return metrics, cols, heads
 
 
 #: the resampling goal: a method meets it at a scale when both its ratios to the ground truth are at most this
@@ -110,6 +132,12 @@ def summary_text(records) -> str:
         if rows:
             parts.append(f"== {title} ==\n" + tables.text(rows, keys + ["n", "failed"] + metrics,
                                                            headers))
+    metrics, cols, heads = real_table()
+    rrows = tables.real_rows(records, metrics)
+    if rrows:
+        short = [{**r, "status": r["status"] if len(r["status"]) <= 80 else r["status"][:77] + "..."}
+                 for r in rrows]
+        parts.append(f"== {REAL_TITLE} ==\n" + tables.text(short, cols, heads))
     fails = _failures(records)
     ok = sum(r.get("status") == "ok" for r in records)
     parts.append(f"{ok} ok, {len(fails)} failed, {len(records) - ok - len(fails)} not run")
@@ -158,6 +186,12 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         for fig in figs:
             if fig["section"] == kind:
                 _add_figure(fig, out_dir, md, hparts)
+    metrics, cols, heads = real_table()
+    rrows = tables.real_rows(records, metrics)
+    if rrows:
+        md += [f"## {REAL_TITLE}\n", REAL_BLURB + "\n", tables.markdown(rrows, cols, heads)]
+        hparts += [f"<h2>{html.escape(REAL_TITLE)}</h2><p>{html.escape(REAL_BLURB)}</p>",
+                   tables.html_table(rrows, cols, heads)]
     other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS}]
     if other:
         md.append("## Images\n")

@@ -90,6 +90,42 @@ def best_per_scale(rows, ratios=("mosaic_ratio", "flicker_ratio"), goal=1.1):
     return [best[k] for k in sorted(best, key=lambda t: tuple(_sortkey(x) for x in t))]
 
 
+#: the columns of :func:`real_rows` besides the registry's ``TABLES["real"]`` metrics
+REAL_KEYS = ("camera", "photo", "solver", "status")
+REAL_EXTRA = ("n_curves", "n_families", "residual_rms_arcmin")
+
+
+def real_status(rec) -> str:
+    """The verdict of one ``real`` record: ``ok``, ``flagged: ...``, ``error: ...``, ``skipped: ...``,
+    ``not yet supported: ...``, ``task failed: ...`` or ``not run``."""
+    if rec.get("status") == "failed":
+        return f"task failed: {rec.get('error')}"
+    if rec.get("status") != "ok":
+        return "not run"
+    out, why = rec.get("outcome") or "?", rec.get("reason")
+    if out in ("error", "flagged") and rec.get("exit_status") is not None:
+        out = f"{out} (exit {rec['exit_status']})"
+    return f"{out}: {why}" if why else out
+
+
+def real_rows(records, metrics=()):
+    """One row per ``real`` record, in suite order: :data:`REAL_KEYS`, ``metrics``, :data:`REAL_EXTRA`.
+
+    Unlike :func:`group` nothing is averaged: each row is one photo (or group)
+    with the pipeline's verdict, and the metrics only where it produced a lens.
+    """
+    rows = []
+    for r in records:
+        if r.get("kind") != "real":
+            continue
+        row = {k: r.get(k) for k in ("camera", "photo", "solver")}
+        row["status"] = real_status(r)
+        for m in (*metrics, *REAL_EXTRA):
+            row[m] = r.get(m) if r.get("status") == "ok" else None
+        rows.append(row)
+    return rows
+
+
 def _sortkey(x):
     if isinstance(x, (int, float)):
         return (0, x, "")
@@ -102,7 +138,7 @@ def markdown(rows, columns, headers=None):
     headers = headers or columns
     out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in columns) + "|"]
     for r in rows:
-        out.append("| " + " | ".join(fmt(r.get(c)) for c in columns) + " |")
+        out.append("| " + " | ".join(fmt(r.get(c)).replace("|", "\\|") for c in columns) + " |")
     return "\n".join(out) + "\n"
 
 

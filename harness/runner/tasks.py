@@ -395,8 +395,8 @@ def calibrate_photos(images, solver):
     """
     if len(images) == 1:
         return pipeline.calibrate(images[0], solver=solver, **CALIBRATE_DEFAULTS)
-    raise GroupNotSupported(f"a group of {len(images)} photos needs pipeline.calibrate(images=[...]); "
-                            "not yet supported (each photo is a case of its own)")
+    raise GroupNotSupported(f"one lens from a group of {len(images)} photos needs "
+                            "pipeline.calibrate(images=[...]), which the pipeline does not take yet")
 
 
 def _one_line(e) -> str:
