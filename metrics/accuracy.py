@@ -131,9 +131,10 @@ def disc_pixels(true_lens, n=256, max_field_deg=None, in_frame=False):
 
 
 def rotation_angle_deg(Q):
-    """Angle (deg) of the rotation matrix ``Q`` (0 for the identity)."""
-    c = 0.5 * (float(np.trace(np.asarray(Q, float))) - 1.0)
-    return float(np.degrees(math.acos(min(1.0, max(-1.0, c)))))
+    """Angle (deg) of the rotation matrix ``Q`` (0 for the identity; ``atan2``, exact near 0)."""
+    Q = np.asarray(Q, float)
+    s = 0.5 * np.linalg.norm([Q[2, 1] - Q[1, 2], Q[0, 2] - Q[2, 0], Q[1, 0] - Q[0, 1]])
+    return float(np.degrees(math.atan2(s, 0.5 * (float(np.trace(Q)) - 1.0))))
 
 
 def pixel_error(true_lens, est_lens, n=256, align_rotation=True, max_field_deg=85.0, pixels=None):
@@ -232,7 +233,7 @@ def published_score(published, est_lens, circle=None, n=256, max_field_deg=85.0,
     return {"centre_err_px": centre_error_px(published, est_lens), "circle_centre_err_px": cc,
             "mean_pub_arcmin": ea["mean"], "p95_pub_arcmin": ea["p95"],
             "mean_pub_px": ep["mean"], "p95_pub_px": ep["p95"], "coverage_pub": ea["coverage"],
-            "rotation_pub_deg": rotation_angle_deg(ea["rotation"]), "n_pub": int(len(px))}
+            "rotation_pub_deg": rotation_angle_deg(ea["rotation"]), "n_pub": len(px)}
 
 
 def curve_rays(lens, curves):

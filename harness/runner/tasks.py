@@ -429,7 +429,7 @@ def task_real(cfg):
     return {**base, "outcome": "flagged" if flagged else "ok", "exit_status": 3 if flagged else 0,
             "reason": "; ".join(flags) if flagged else None, "flags": flags,
             "circle_cx": cx, "circle_cy": cy, "circle_r": R, "circle_method": cal.circle_method,
-            "n_curves": len(cal.curves), "n_families": int(len(set(fam[fam >= 0].tolist()))),
+            "n_curves": len(cal.curves), "n_families": len(set(fam[fam >= 0].tolist())),
             "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
             "residual_rms_arcmin": cal.diagnostics.get("residual_rms_arcmin"),
             "converged": cal.diagnostics.get("converged"),
