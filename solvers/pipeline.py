@@ -39,6 +39,11 @@ from solvers.curves import CurveSet
 
 DEFAULT_SOLVER = "paper+manhattan"
 
+#: the options of ``python -m harness calibrate PHOTO`` with nothing else given; a ``[real]`` suite
+#: task calibrates with exactly these
+COMMAND_DEFAULTS = {"circle": "auto", "mode": "auto", "fov_deg": None, "fov_tol_deg": 1.0, "nominal_fov_deg": 185.0,
+                    "min_length_px": None, "max_points_per_curve": 200, "refine": False, "seed": 0}
+
 
 @dataclass
 class Calibration:

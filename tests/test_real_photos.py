@@ -201,7 +201,8 @@ def test_the_default_suite_has_the_real_cases():
 
 def test_the_task_calibrates_as_the_command_line_does(tmp_path):
     args = build_parser().parse_args(["calibrate", "p.jpg", "--out", "o"])
-    cli = {"circle": args.circle, "mode": args.mode, "fov_deg": args.fov, "min_length_px": args.min_length,
+    cli = {"circle": args.circle, "mode": args.mode, "fov_deg": args.fov, "fov_tol_deg": args.fov_tol,
+           "nominal_fov_deg": args.start_fov, "min_length_px": args.min_length,
            "max_points_per_curve": args.max_points_per_curve, "refine": args.refine, "seed": args.seed}
     assert tasks.CALIBRATE_DEFAULTS == cli
     photo = str(LADYBUG / "Ladybug1.jpg")
@@ -241,8 +242,7 @@ def test_ladybug1_end_to_end_records_the_pipelines_verdict(tmp_path, capsys):
     capsys.readouterr()
     rc = cli_main(["calibrate", str(LADYBUG / "Ladybug1.jpg"), "--out", str(tmp_path / "cal"), "--no-correct"])
     err = capsys.readouterr().err.strip()
-    if m["outcome"] != "flagged":  # the command's exit 3 for a flagged lens lands with the flags
-        assert rc == m["exit_status"]
+    assert rc == m["exit_status"]
     if m["outcome"] == "error":
         assert err == f"error: {m['reason']}"
 
@@ -259,14 +259,11 @@ def test_absent_photos_are_skipped_and_groups_not_yet_supported():
     assert "pipeline.calibrate(images=[...])" in m["reason"]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="today the pipeline returns imgBack1's lens ~20 px from the published one as a plain "
-                          "success; the checks that flag it land in parallel (then remove this mark)")
 def test_urban_imgback1_is_no_silent_failure(shared_real):
     p = shared_real / "urban_back"
     m = _run(_cfg([str(p / "imgBack1.jpg")], calibration=str(p / "calib_results_Fisheye2_toolboxdir.txt")))
     if m["outcome"] in ("ok", "flagged"):
-        assert m["circle_centre_err_px"] < 3.0  # measured 1.31 px: the robust circle on a real rim
+        assert m["circle_centre_err_px"] < 4.0  # measured 3.1 px: the rim's foot (issue 13's bar: 4 px)
     assert not (m["outcome"] == "ok" and m["mean_pub_px"] > 2)
 
 

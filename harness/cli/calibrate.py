@@ -35,6 +35,7 @@ from solvers import pipeline
 from solvers.curves import CurveSet
 from solvers.extract import draw_curves
 from solvers.oracle import from_truth
+from solvers.pipeline import COMMAND_DEFAULTS as D
 from solvers.pipeline import DEFAULT_SOLVER
 
 EPILOG = """examples:
@@ -66,27 +67,27 @@ def register(sub):
                         "the paper's exact method; see solvers.registry)")
     p.add_argument("--lines", default="auto",
                    help="'auto' (extract from the image, default) or a render's truth.json (or its folder)")
-    p.add_argument("--circle", default="auto",
+    p.add_argument("--circle", default=D["circle"],
                    help="image circle: 'auto' (robust rim fit, default), 'tangent' (the paper's "
                         "tangent method) or CX,CY,R in pixels")
-    p.add_argument("--mode", default="auto", choices=("auto", "ridge", "edge"),
+    p.add_argument("--mode", default=D["mode"], choices=("auto", "ridge", "edge"),
                    help="extraction: thin-line centres (ridge), step edges (edge) or chosen (auto)")
-    p.add_argument("--fov", type=float, default=None,
+    p.add_argument("--fov", type=float, default=D["fov_deg"],
                    help="the lens's nominal field of view from its data sheet (deg, across the image circle; "
                         "the frame diagonal for a full-frame image), used as a prior of +- --fov-tol")
-    p.add_argument("--fov-tol", type=float, default=1.0,
+    p.add_argument("--fov-tol", type=float, default=D["fov_tol_deg"],
                    help="1-sigma tolerance of --fov (deg, default 1)")
-    p.add_argument("--start-fov", type=float, default=185.0,
+    p.add_argument("--start-fov", type=float, default=D["nominal_fov_deg"],
                    help="nominal field of view of the initial lens guess, for the extraction and the "
                         "solver's start (deg, default 185)")
-    p.add_argument("--min-length", type=float, default=None,
+    p.add_argument("--min-length", type=float, default=D["min_length_px"],
                    help="drop extracted curves shorter than this (px; default max(20, 0.05 R))")
-    p.add_argument("--max-points-per-curve", type=int, default=200,
+    p.add_argument("--max-points-per-curve", type=int, default=D["max_points_per_curve"],
                    help="thin each curve to at most this many points for the fit (default 200; 0: all)")
     p.add_argument("--refine", action="store_true",
                    help="after the fit, re-split/merge/group the curves with the fitted lens and fit again")
     p.add_argument("--no-correct", action="store_true", help="do not write corrected images")
-    p.add_argument("--seed", type=int, default=0, help="seed of the RANSAC steps (default 0)")
+    p.add_argument("--seed", type=int, default=D["seed"], help="seed of the RANSAC steps (default 0)")
     p.set_defaults(func=run)
 
 

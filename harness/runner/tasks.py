@@ -360,8 +360,7 @@ def _seq_dir(cfg, view):
 
 # -- real photographs ----------------------------------------------------------
 #: ``python -m harness calibrate PHOTO --out DIR``'s defaults (tests/test_real_photos.py holds them to the CLI's)
-CALIBRATE_DEFAULTS = {"circle": "auto", "mode": "auto", "fov_deg": 185.0, "min_length_px": None,
-                      "max_points_per_curve": 200, "refine": False, "seed": 0}
+CALIBRATE_DEFAULTS = pipeline.COMMAND_DEFAULTS
 
 #: the repository root: a ``[real]`` task's relative paths are resolved against it
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
