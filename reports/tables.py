@@ -97,7 +97,7 @@ REAL_EXTRA = ("n_curves", "n_families", "residual_rms_arcmin")
 
 def real_status(rec) -> str:
     """The verdict of one ``real`` record: ``ok``, ``flagged: ...``, ``error: ...``, ``skipped: ...``,
-    ``not yet supported: ...``, ``task failed: ...`` or ``not run``."""
+    ``task failed: ...`` or ``not run``."""
     if rec.get("status") == "failed":
         return f"task failed: {rec.get('error')}"
     if rec.get("status") != "ok":

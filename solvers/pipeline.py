@@ -17,9 +17,11 @@ or a collapsed lens) raises :class:`~core.errors.UsageError` with one line.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from core.errors import UsageError
@@ -96,6 +98,22 @@ class Calibration:
     def flagged(self) -> bool:
         """True when the data cannot determine the result (see :attr:`flags`)."""
         return bool(self.flags)
+
+
+def read_image(path):
+    """The image as an array (any depth, BGR); UsageError when it cannot be read."""
+    if not os.path.isfile(path):
+        raise UsageError(f"cannot read image {path}: no such file")
+    if path.lower().endswith(".exr"):
+        os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None or img.size == 0:
+        raise UsageError(f"cannot read image {path}: not an image OpenCV can decode")
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[..., :3]
+    if img.dtype.kind == "f":
+        img = np.clip(np.nan_to_num(img), 0, 1)
+    return img
 
 
 def circle_spec(text):
@@ -418,7 +436,40 @@ def judge(obs, circle_method, circle_measurement, prior):
     return flags
 
 
-def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
+def combine_circles(found):
+    """One camera's image circle from the circles measured in several of its photos.
+
+    ``found`` holds :func:`find_circle`'s results.  The supported circles are
+    averaged with inverse-variance weights; none supported makes every photo
+    full-frame.  Returns ``(circle or None, method, measurement, flags)``: a
+    flag when two circles differ by more than three times their combined
+    standard error (other crops or zoom settings are not one camera).
+    """
+    if len(found) == 1:
+        return (*found[0], [])
+    good = [(c, m) for c, meth, m in found if c is not None]
+    measured = {"per_image": [m for _, _, m in found]}
+    if not good:
+        return None, "full-frame", measured, []
+    sc = np.array([max((m or {}).get("sigma_centre_px", 1.0), 1e-3) for _, m in good])
+    sr = np.array([max((m or {}).get("sigma_radius_px", 1.0), 1e-3) for _, m in good])
+    C = np.array([c for c, _ in good], float)
+    wc, wr = 1 / sc ** 2, 1 / sr ** 2
+    cx, cy = (C[:, :2] * wc[:, None]).sum(0) / wc.sum()
+    R = float((C[:, 2] * wr).sum() / wr.sum())
+    measured.update(sigma_centre_px=float(1 / math.sqrt(wc.sum())), sigma_radius_px=float(1 / math.sqrt(wr.sum())),
+                    n_supported=len(good))
+    flags = []
+    for i in range(len(C)):
+        for j in range(i + 1, len(C)):
+            dc = math.hypot(*(C[i, :2] - C[j, :2]))
+            if dc > 3 * math.hypot(sc[i], sc[j]):
+                flags.append(f"the image circles of photos {i + 1} and {j + 1} differ by {dc:.1f} px, more than "
+                             f"their uncertainty: not one camera setting? would settle it: --circle CX,CY,R")
+    return (float(cx), float(cy), R), f"auto ({len(good)} of {len(found)} photos)", measured, flags
+
+
+def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
               fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
               holdout=0.0, check=True, observe=True, seed=0) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
@@ -427,7 +478,11 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     ----------
     image : ndarray, optional
         The fisheye image (grey or BGR, any depth). Needed unless ``curves``
-        are given.
+        or ``images`` are given.
+    images : sequence of ndarray, optional
+        Several photos of one camera: one lens is fitted to all of them, each
+        photo with its own families and structure (its own rotation); their
+        circles are combined (:func:`combine_circles`).
     curves : CurveSet, optional
         Line curves to fit (skips the extraction); their ``circle`` is used
         unless ``circle`` names another.
@@ -471,7 +526,18 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     -------
     Calibration
     """
-    if image is None and curves is None:
+    if images is not None:
+        if image is not None or curves is not None:
+            raise UsageError("give image, images or curves, not several")
+        images = list(images)
+        if not images:
+            raise UsageError("calibrate needs at least one image")
+        if len({im.shape[:2] for im in images}) > 1:
+            raise UsageError(f"the photos of one camera must have one size, got "
+                             f"{sorted({im.shape[1::-1] for im in images})}")
+    elif image is not None:
+        images = [image]
+    if images is None and curves is None:
         raise UsageError("calibrate needs an image or curves")
     if fov_deg is not None and not (0 < float(fov_deg) <= 360 and float(fov_tol_deg) > 0):
         raise UsageError(f"--fov must be in (0, 360] deg with a tolerance > 0, got {fov_deg} +- {fov_tol_deg}")
@@ -479,10 +545,10 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     t = {}
     t0 = time.perf_counter()
     spec = circle_spec(circle)
-    circ, method, measured = None, None, None
-    if image is not None and spec is not None and (curves is None or isinstance(spec, tuple) or spec == "tangent"
-                                                   or curves.circle is None):
-        circ, method, measured = find_circle(image, spec, seed)
+    circ, method, measured, flags = None, None, None, []
+    if images is not None and spec is not None and (curves is None or isinstance(spec, tuple) or spec == "tangent"
+                                                    or curves.circle is None):
+        circ, method, measured, flags = combine_circles([find_circle(im, spec, seed) for im in images])
     t["circle_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -490,8 +556,9 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     if extracted:
         kw = {} if nominal is None else {"fov_deg": float(nominal)}
         full_frame = method == "full-frame"
-        curves = extract.extract_curves(image, circ, min_length_px=min_length_px, seed=seed, mode=mode,
-                                        find_circle=not full_frame, **kw)
+        sets = [extract.extract_curves(im, circ, min_length_px=min_length_px, seed=seed, mode=mode,
+                                       find_circle=not full_frame, **kw) for im in images]
+        curves = sets[0] if len(sets) == 1 else CurveSet.concat(sets)
         if full_frame:
             circ = frame_circle(curves.image_size)
             curves.circle = circ
@@ -522,10 +589,15 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
     if refine and extracted:
         t0 = time.perf_counter()
         first = res.diagnostics
-        curves = extract.refine_with_lens(curves, res.lens, seed=seed)
+        if len(images) == 1:
+            curves = extract.refine_with_lens(curves, res.lens, seed=seed)
+        else:  # each photo's curves on their own: families never span photos
+            curves = CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]),
+                                                               res.lens, seed=seed)
+                                      for g in range(curves.n_groups)])
         res, fitted, held = fit(curves)
         t["refine_s"] = time.perf_counter() - t0
-    obs, flags = {}, []
+    obs = {}
     if observe:
         t0 = time.perf_counter()
         obs = observability(res.lens, res.diagnostics)
@@ -533,6 +605,6 @@ def calibrate(image=None, *, curves=None, solver=DEFAULT_SOLVER, circle="auto", 
         obs.update(valley_probe(res.lens, fitted, res.diagnostics, prior))
         if fov_deg is not None:
             obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
-        flags = judge(obs, method, measured, fov_deg)
+        flags += judge(obs, method, measured, fov_deg)
         t["observe_s"] = time.perf_counter() - t0
     return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t, flags, obs, measured)

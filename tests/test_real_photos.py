@@ -13,7 +13,6 @@ from core.errors import UsageError
 from core.geometry import euler_rotation, field_angle
 from harness.cli import build_parser
 from harness.cli import main as cli_main
-from harness.cli.calibrate import read_image
 from harness.runner import tasks
 from harness.runner.suite import expand, load_suite
 from metrics import accuracy as acc
@@ -24,7 +23,7 @@ from .conftest import DATA, ROOT
 
 LADYBUG = DATA / "real" / "ladybug"
 LADYBUG_CAL = LADYBUG / "calib_results_Ladybug_from_JarnoRalli.txt"
-OUTCOMES = {"ok", "flagged", "error", "skipped", "not yet supported"}
+OUTCOMES = {"ok", "flagged", "error", "skipped"}
 
 
 @pytest.fixture(scope="module")
@@ -205,9 +204,6 @@ def test_the_task_calibrates_as_the_command_line_does(tmp_path):
            "nominal_fov_deg": args.start_fov, "min_length_px": args.min_length,
            "max_points_per_curve": args.max_points_per_curve, "refine": args.refine, "seed": args.seed}
     assert tasks.CALIBRATE_DEFAULTS == cli
-    photo = str(LADYBUG / "Ladybug1.jpg")
-    a, b = tasks.read_photo(photo), read_image(photo)
-    assert a.dtype == b.dtype and np.array_equal(a, b)
 
 
 def _run(cfg):
@@ -247,16 +243,18 @@ def test_ladybug1_end_to_end_records_the_pipelines_verdict(tmp_path, capsys):
         assert err == f"error: {m['reason']}"
 
 
-def test_absent_photos_are_skipped_and_groups_not_yet_supported():
+def test_absent_photos_are_skipped_and_a_group_is_one_calibration():
     m = _run(_cfg(["../no-such-shared/urban_back/imgBack1.jpg"]))
     assert m["outcome"] == "skipped" and m["exit_status"] is None
     assert m["reason"] == "absent: ../no-such-shared/urban_back/imgBack1.jpg"
     m = _run(_cfg(["tests/data/real/ladybug/Ladybug1.jpg"], calibration="../no-such-shared/calib.txt"))
     assert m["outcome"] == "skipped" and "calib.txt" in m["reason"]
     photo = "tests/data/real/ladybug/Ladybug1.jpg"
-    m = _run(_cfg([photo, photo]))
-    assert m["outcome"] == "not yet supported" and m["n_photos"] == 2
-    assert "pipeline.calibrate(images=[...])" in m["reason"]
+    one, two = _run(_cfg([photo])), _run(_cfg([photo, photo]))
+    assert two["n_photos"] == 2 and two["outcome"] in OUTCOMES
+    # the same photo twice: twice the curves, one lens from all of them
+    if one["outcome"] in ("ok", "flagged"):
+        assert two["n_curves"] == 2 * one["n_curves"]
 
 
 def test_urban_imgback1_is_no_silent_failure(shared_real):

@@ -36,7 +36,7 @@ from solvers.curves import CurveSet
 from solvers.extract import draw_curves
 from solvers.oracle import from_truth
 from solvers.pipeline import COMMAND_DEFAULTS as D
-from solvers.pipeline import DEFAULT_SOLVER
+from solvers.pipeline import DEFAULT_SOLVER, read_image
 
 EPILOG = """examples:
   python -m harness calibrate render/image.png --out out/cal
@@ -60,7 +60,9 @@ def register(sub):
                                    "parallel families and fit a lens; write model.json, lines.png, "
                                    "curves.json, diagnostics.json and corrected images.",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("image", help="fisheye image (PNG 8/16-bit, JPEG, EXR, ...), rendered or real")
+    p.add_argument("image", nargs="+",
+                   help="fisheye image (PNG 8/16-bit, JPEG, EXR, ...), rendered or real; several photos of one "
+                        "camera give one lens fitted to all of them")
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--solver", default=DEFAULT_SOLVER,
                    help=f"solver name (default {DEFAULT_SOLVER}, the best well-posed one; 'paper' is "
@@ -94,22 +96,6 @@ def register(sub):
 # -- steps ---------------------------------------------------------------------------------------
 
 
-def read_image(path):
-    """The image as an array (any depth, BGR); UsageError when it cannot be read."""
-    if not os.path.isfile(path):
-        raise UsageError(f"cannot read image {path}: no such file")
-    if path.lower().endswith(".exr"):
-        os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        raise UsageError(f"cannot read image {path}: not an image OpenCV can decode")
-    if img.ndim == 3 and img.shape[2] == 4:
-        img = img[..., :3]
-    if img.dtype.kind == "f":
-        img = np.clip(np.nan_to_num(img), 0, 1)
-    return img
-
-
 def _jsonable(x):
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -141,23 +127,30 @@ def write_corrected(img, lens_model, out):
     return written
 
 
-def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
+def calibrate(image_paths, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
               refine=False, correct=True, seed=0) -> dict:
     """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
 
+    ``image_paths``: one path, or the paths of several photos of one camera
+    (one lens; ``lines.png`` shows the first, ``lines_<k>.png`` the others).
     Returns the diagnostics dict (also written to ``out``)."""
+    paths = [image_paths] if isinstance(image_paths, (str, os.PathLike)) else list(image_paths)
     t0 = time.perf_counter()
-    img = read_image(image_path)
+    imgs = [read_image(p) for p in paths]
+    img = imgs[0]
     h, w = img.shape[:2]
     read_s = time.perf_counter() - t0
     curves = None
+    if lines != "auto" and len(imgs) > 1:
+        raise UsageError("--lines (a render's truth) is for one image")
     if lines != "auto":
         curves = from_truth(lines)
         if tuple(curves.image_size) != (w, h):
             raise UsageError(f"--lines {lines} is for a {curves.image_size[0]}x{curves.image_size[1]} image, "
                              f"the image is {w}x{h}")
-    cal = pipeline.calibrate(img, curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
+    cal = pipeline.calibrate(images=None if curves is not None else imgs, image=img if curves is not None else None,
+                             curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
                              fov_tol_deg=fov_tol_deg, nominal_fov_deg=start_fov_deg, min_length_px=min_length_px,
                              max_points_per_curve=max_points_per_curve, refine=refine, seed=seed)
     t = {"read_s": read_s, **cal.timings}
@@ -165,10 +158,16 @@ def calibrate(image_path, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="a
 
     os.makedirs(out, exist_ok=True)
     L.save(cal.lens, os.path.join(out, "model.json"))
-    cv2.imwrite(os.path.join(out, "lines.png"), draw_curves(img, curves))
+    if len(imgs) == 1:
+        cv2.imwrite(os.path.join(out, "lines.png"), draw_curves(img, curves))
+    else:
+        for k, im in enumerate(imgs):
+            cs = curves.subset(np.nonzero(curves.groups == k)[0])
+            cv2.imwrite(os.path.join(out, "lines.png" if k == 0 else f"lines_{k}.png"), draw_curves(im, cs))
     CurveSet.save(curves, os.path.join(out, "curves.json"))
     fam = curves.families
-    diag = {"image": os.path.abspath(image_path), "image_size": [w, h], "solver": solver,
+    diag = {"image": os.path.abspath(paths[0]), "images": [os.path.abspath(p) for p in paths],
+            "image_size": [w, h], "solver": solver,
             "circle": {"method": cal.circle_method, "cx": circ[0], "cy": circ[1], "R": circ[2],
                        "measurement": cal.circle_measurement},
             "lines": {"source": lines, "n_curves": len(curves), "n_points": curves.n_points,

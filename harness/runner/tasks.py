@@ -23,7 +23,7 @@ task returns its error text and the sweep goes on.
   verdict is the measurement: ``outcome`` ok / flagged / error (with
   ``exit_status`` 0 / 3 / 2 as the command would exit, and the one-line
   ``reason``), or skipped (a photo or the calibration absent, e.g. the GPL-2
-  sets outside the repository) or not yet supported (a group); only a crash
+  sets outside the repository); only a crash
   fails the task.
 """
 from __future__ import annotations
@@ -366,36 +366,14 @@ CALIBRATE_DEFAULTS = pipeline.COMMAND_DEFAULTS
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-class GroupNotSupported(Exception):
-    """A group of photos, which :func:`solvers.pipeline.calibrate` does not take yet."""
-
-
 def repo_path(p: str) -> str:
     """``p`` resolved against :data:`REPO_ROOT` (absolute paths unchanged)."""
     return p if os.path.isabs(p) else os.path.normpath(os.path.join(REPO_ROOT, p))
 
 
-def read_photo(path):
-    """The photo as the command line reads it (``cv2.IMREAD_UNCHANGED``, BGR, alpha dropped)."""
-    import cv2
-
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        raise RuntimeError(f"cannot read {path}: not an image OpenCV can decode")
-    return img[..., :3] if img.ndim == 3 and img.shape[2] == 4 else img
-
-
 def calibrate_photos(images, solver):
-    """One lens from the photos of one camera, by the pipeline with the command line's defaults.
-
-    A group raises :class:`GroupNotSupported` until the pipeline takes a list of
-    images; then the ``raise`` becomes
-    ``return pipeline.calibrate(images=images, solver=solver, **CALIBRATE_DEFAULTS)``.
-    """
-    if len(images) == 1:
-        return pipeline.calibrate(images[0], solver=solver, **CALIBRATE_DEFAULTS)
-    raise GroupNotSupported(f"one lens from a group of {len(images)} photos needs "
-                            "pipeline.calibrate(images=[...]), which the pipeline does not take yet")
+    """One lens from the photos of one camera, by the pipeline with the command line's defaults."""
+    return pipeline.calibrate(images=images, solver=solver, **CALIBRATE_DEFAULTS)
 
 
 def _one_line(e) -> str:
@@ -408,12 +386,10 @@ def task_real(cfg):
     if missing:
         return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
     published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
-    images = [read_photo(repo_path(p)) for p in cfg["photos"]]
+    images = [pipeline.read_image(repo_path(p)) for p in cfg["photos"]]
     t0 = time.perf_counter()
     try:
         cal = calibrate_photos(images, cfg["solver"])
-    except GroupNotSupported as e:
-        return {**base, "outcome": "not yet supported", "reason": _one_line(e)}
     except USER_ERRORS as e:  # the command line's "error: ..." and exit code 2
         return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(e),
                 "calibrate_s": time.perf_counter() - t0}
