@@ -1,14 +1,30 @@
-"""The curves of a set packed once into one point array and an index (:class:`Packed`).
+"""The curves of a set packed once into one point array and an index (:class:`Packed`), and the
+scale-free form of the great-circle residual (:func:`pixel_scale`).
 
-The great-circle objective (the paper's) and the Manhattan term (the
-extension) evaluate the sphere geometry of :mod:`core.geometry` on these
+The great-circle objective (the paper's) and the orthogonality constraints
+(the extension) evaluate the sphere geometry of :mod:`core.geometry` on these
 arrays; :mod:`solvers.fit` minimises them.
+
+Why a scale-free residual.  A common scaling of every field angle
+(``theta -> s theta``) keeps straight lines nearly straight, and a residual
+measured in radians shrinks with the field: the paper's objective rewards
+shrinking, and flexible models slide towards ``theta -> 0``.  Dividing each
+curve's angular residuals by the angle one pixel subtends *across* that
+curve (:func:`pixel_scale`, the gradient of ``asin(ray . pole)`` with respect
+to the pixel at the curve's middle point) turns them into pixels, the unit of
+the measurement noise: the quotient is unchanged by a common scaling of the
+field angles, and under isotropic pixel noise it is the maximum-likelihood
+weighting (first order).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+#: pixel step of the finite difference in :func:`pixel_scale` (the rays are smooth over a pixel)
+SCALE_STEP_PX = 0.5
 
 
 @dataclass
@@ -23,6 +39,10 @@ class Packed:
         Curve index of each point (0..n_curves-1).
     n_curves : int
     families : (n_curves,) int array
+    groups : (n_curves,) int array
+        Image index of each curve (:attr:`CurveSet.groups`).
+    mid : (n_curves,) int array
+        Index into ``u``/``v`` of each curve's middle point.
     """
 
     u: np.ndarray
@@ -30,6 +50,16 @@ class Packed:
     idx: np.ndarray
     n_curves: int
     families: np.ndarray
+    groups: np.ndarray = None
+    mid: np.ndarray = None
+
+    def __post_init__(self):
+        if self.groups is None:
+            self.groups = np.zeros(self.n_curves, int)
+        if self.mid is None:
+            counts = np.bincount(self.idx, minlength=self.n_curves)
+            self.mid = np.concatenate([[0], np.cumsum(counts)[:-1]]) + counts // 2 if self.n_curves else \
+                np.zeros(0, int)
 
     @classmethod
     def from_curves(cls, curves, max_points=None, seed=0):
@@ -41,7 +71,283 @@ class Packed:
             pts.append(c)
             idx.append(np.full(len(c), i))
         p = np.concatenate(pts) if pts else np.zeros((0, 2))
+        groups = getattr(curves, "groups", None)
         return cls(p[:, 0].copy(), p[:, 1].copy(), np.concatenate(idx) if idx else np.zeros(0, int),
-                   len(curves), np.asarray(curves.families, int))
+                   len(curves), np.asarray(curves.families, int),
+                   None if groups is None else np.asarray(groups, int))
 
 
+def pixel_scale(model, pk, rays, poles, step=SCALE_STEP_PX):
+    """Radians per pixel across each curve's great circle, at the curve's middle point.
+
+    ``|d asin(ray . n) / d(u, v)|`` at the middle point of curve ``c`` with
+    pole ``n`` (forward differences of ``step`` px): dividing the curve's
+    angular residuals by it gives (first order) pixel distances to the
+    image of the great circle.  Where the model is undefined there, the
+    median of the others is used.
+
+    Parameters
+    ----------
+    model : LensModel
+    pk : Packed
+    rays : (N, 3) rays of every packed point under ``model``
+    poles : (n_curves, 3) poles of the curves' great circles
+    step : float
+        Finite-difference step (px).
+
+    Returns
+    -------
+    (n_curves,) float, rad/px
+    """
+    m = pk.mid
+    r0 = rays[m]
+    ru, _ = model.rays(pk.u[m] + step, pk.v[m])
+    rv, _ = model.rays(pk.u[m], pk.v[m] + step)
+    gu = np.sum((ru - r0) * poles, axis=1)
+    gv = np.sum((rv - r0) * poles, axis=1)
+    s = np.hypot(gu, gv) / step
+    good = np.isfinite(s) & (s > 0)
+    fill = float(np.median(s[good])) if np.any(good) else 1.0
+    return np.where(good, s, fill)
+
+
+# -- the structure constraints: which families are orthogonal ---------------------------------
+
+#: two families of one image whose free vanishing directions are closer than this (deg) are one
+#: 3D direction: the extraction's grouping tolerance (1-2 deg) cannot tell such directions apart,
+#: and two distinct directions of a scene are rarely that close
+MERGE_TOL_DEG = 2.0
+#: a pair of families is taken as orthogonal when its free angle is within
+#: max(ORTH_TOL_DEG, 3 sigma) of 90 deg at the solution (sigma: the standard error of the angle);
+#: built orthogonality (walls, boards, tiles) holds to well under a degree, and a truly orthogonal
+#: pair fitted with the constraint keeps a free angle within its own estimation noise of 90 deg
+ORTH_TOL_DEG = 1.5
+#: a pair whose angle is less well determined than this (3 sigma, deg) is never constrained:
+#: the check could not tell it from a pair 5 deg off
+ORTH_CAP_DEG = 4.5
+#: at the start lens (a nominal equidistant guess, not a fit) the tolerance is this loose; every
+#: pair so chosen is rechecked at the fitted lens with the tight tolerance
+START_TOL_DEG = 15.0
+
+
+@dataclass
+class Structure:
+    """Orthogonality constraints among the families of one image.
+
+    The ``hub`` family's direction is orthogonal to every partner's (an
+    Atlanta world: one vertical, several horizontals); the partners are not
+    orthogonal to each other, except ``partners[fixed90]``, which is
+    orthogonal to ``partners[0]`` (with the hub, a Manhattan triple).  One
+    partner is one plane's two directions (a checkerboard, a façade).
+    Parametrised by a rotation ``Q``: hub = ``Q[:, 2]``, ``partners[0]`` =
+    ``Q[:, 0]``, ``partners[fixed90]`` = ``Q[:, 1]``, every other partner
+    ``cos a Q[:, 0] + sin a Q[:, 1]`` with its own angle ``a``.
+    """
+
+    group: int
+    hub: int
+    partners: list
+    fixed90: int | None = None
+
+    @property
+    def free(self) -> list:
+        """Indices into :attr:`partners` of those with a free angle in the hub's plane."""
+        return [j for j in range(1, len(self.partners)) if j != self.fixed90]
+
+    @property
+    def n_params(self) -> int:
+        return 3 + len(self.free)
+
+    def pairs(self) -> list:
+        """The constrained pairs ``(a, b)`` (family labels, ``a < b``)."""
+        p = [(self.hub, q) for q in self.partners]
+        if self.fixed90 is not None:
+            p.append((self.partners[0], self.partners[self.fixed90]))
+        return sorted(tuple(sorted(ab)) for ab in p)
+
+    @property
+    def kind(self) -> str:
+        if len(self.partners) == 1:
+            return "pair"
+        if self.fixed90 is not None:
+            return "manhattan" if len(self.partners) == 2 else "manhattan+atlanta"
+        return "atlanta"
+
+    def to_dict(self, name=None) -> dict:
+        """The structure as plain data, families shown by ``name(label)`` (default the label)."""
+        nm = (lambda f: f) if name is None else name
+        return {"group": int(self.group), "kind": self.kind, "hub": nm(self.hub),
+                "partners": [nm(p) for p in self.partners],
+                "fixed90": None if self.fixed90 is None else nm(self.partners[self.fixed90])}
+
+
+def family_directions(rays, idx, n_curves, fam, labels):
+    """Free vanishing direction of each family and its standard error.
+
+    Per curve: the pole ``n`` of its great circle and the pole's standard
+    error ``sigma_n = rms / sqrt(lambda_2)`` (the least-squares error of a
+    line's slope: the RMS residual over the spread of the curve's points along
+    its circle; ``lambda_2`` the middle eigenvalue of its scatter).  Per
+    family: the direction ``v`` most orthogonal to its poles (smallest
+    eigenvector of ``M = sum n n^T``) and its standard error from the poles'
+    noise, ``sqrt(sum sigma_n^2 / mu_2)`` (``mu_2`` the middle eigenvalue of
+    ``M``: how far the poles spread in the worse-determined direction).  The
+    poles' misfit to ``v`` is not counted: at a lens that is not yet right it
+    measures the lens's error, which the rounds of the fit are there to
+    remove, not how well the data determine the direction.  The direction is
+    robust: poles farther from the first one than 3 robust standard
+    deviations (1.4826 x their median distance, or 3 of their own standard
+    errors) are left out of a second pass (a curve of another direction
+    grouped into the family).
+
+    Parameters
+    ----------
+    rays : (N, 3) unit rays of the packed points
+    idx : (N,) curve index of each ray
+    n_curves : int
+    fam : (n_curves,) family label of each curve
+    labels : list of int
+        Families wanted (each with >= 2 curves).
+
+    Returns
+    -------
+    v : (K, 3) unit directions
+    sigma : (K,) standard errors (rad)
+    poles : (n_curves, 3) free poles of the curves
+    """
+    S = np.zeros((n_curves, 3, 3))
+    ok = np.all(np.isfinite(rays), axis=1)
+    for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
+        s = np.bincount(idx[ok], weights=rays[ok, a] * rays[ok, b], minlength=n_curves)
+        S[:, a, b] = s
+        S[:, b, a] = s
+    w, V = np.linalg.eigh(S)
+    poles = V[:, :, 0]
+    npts = np.maximum(np.bincount(idx[ok], minlength=n_curves), 3)
+    rms = np.sqrt(np.maximum(w[:, 0], 0) / npts)
+    sig_n = rms / np.sqrt(np.maximum(w[:, 1], 1e-300))
+    v = np.zeros((len(labels), 3))
+    sig = np.zeros(len(labels))
+    for k, lab in enumerate(labels):
+        P, sn = poles[fam == lab], sig_n[fam == lab]
+        keep = np.ones(len(P), bool)
+        for _ in range(2):  # a second pass without the poles far off the first direction
+            mw, mv = np.linalg.eigh(P[keep].T @ P[keep])
+            r = P @ mv[:, 0]
+            mad = 1.4826 * float(np.median(np.abs(r)))
+            new = np.abs(r) <= np.maximum(3.0 * mad, 3.0 * sn)
+            if new.sum() < 2 or np.array_equal(new, keep):
+                break
+            keep = new
+        v[k] = mv[:, 0]
+        r = P[keep] @ v[k]
+        sig[k] = math.sqrt(float(np.sum(sn[keep] ** 2)) / max(mw[1], 1e-300))
+    return v, sig, poles
+
+
+def pair_angles(v):
+    """Angle (deg, 0..90) between every two directions (rows of ``v``; sign-free)."""
+    c = np.clip(np.abs(v @ v.T), 0.0, 1.0)
+    return np.degrees(np.arccos(c))
+
+
+def orthogonal_pairs(v, sigma, groups, tol_deg=ORTH_TOL_DEG, cap_deg=ORTH_CAP_DEG, loose_deg=None):
+    """Which pairs of families are orthogonal, and why the others are not.
+
+    Parameters
+    ----------
+    v : (K, 3) family directions; sigma : (K,) their standard errors (rad)
+    groups : (K,) image of each family (pairs only within one image)
+    tol_deg, cap_deg : the tolerance ``max(tol_deg, 3 sigma_ab)`` on
+        ``|angle - 90|`` and the largest ``3 sigma_ab`` a pair may have
+        (``sigma_ab = sqrt(sigma_a^2 + sigma_b^2)``)
+    loose_deg : float or None
+        A fixed tolerance instead, and no ``cap_deg``: at the start lens,
+        which is not fitted, the curves' misfit is the lens's error, not
+        noise, and says nothing of how well an angle is determined.
+
+    Returns
+    -------
+    pairs : list of (a, b) index pairs (a < b) judged orthogonal
+    table : list of dicts, one per pair of one image: ``pair``, ``angle_deg``,
+        ``sigma_deg``, ``tol_deg``, ``orthogonal`` and, if not, ``why``
+    """
+    ang = pair_angles(v)
+    out, table = [], []
+    K = len(v)
+    for a in range(K):
+        for b in range(a + 1, K):
+            if groups[a] != groups[b]:
+                continue
+            s3 = 3.0 * math.degrees(math.hypot(sigma[a], sigma[b]))
+            tol = loose_deg if loose_deg is not None else max(tol_deg, s3)
+            dev = 90.0 - float(ang[a, b])
+            row = {"pair": [a, b], "angle_deg": round(float(ang[a, b]), 4), "sigma_deg": round(s3 / 3, 4),
+                   "tol_deg": round(tol, 4)}
+            if loose_deg is None and s3 > cap_deg:
+                row.update(orthogonal=False, why=f"angle undetermined (3 sigma {s3:.2f} > {cap_deg:g} deg)")
+            elif dev > tol:
+                row.update(orthogonal=False, why=f"{dev:.2f} deg from orthogonal > {tol:.2f}")
+            else:
+                row["orthogonal"] = True
+                out.append((a, b))
+            table.append(row)
+    return out, table
+
+
+def choose_structures(pairs, sizes, groups):
+    """Structures (:class:`Structure`) that enforce the orthogonal ``pairs``, greedily.
+
+    Per image, while pairs remain: the hub is the family with most
+    orthogonal partners (ties: most curves); its partners all families
+    orthogonal to it, largest first; the first partner orthogonal to
+    ``partners[0]`` is fixed at 90 deg to it (a Manhattan triple), the others
+    keep a free angle about the hub (Atlanta).  Pairs touching the families
+    taken are then set aside (not enforced; listed by the caller).
+
+    Parameters
+    ----------
+    pairs : list of (a, b) family indices
+    sizes : (K,) curves per family
+    groups : (K,) image of each family
+
+    Returns
+    -------
+    list of Structure
+    """
+    left = {tuple(sorted(p)) for p in pairs}
+    out = []
+    while left:
+        deg = {}
+        for a, b in left:
+            deg[a] = deg.get(a, 0) + 1
+            deg[b] = deg.get(b, 0) + 1
+        hub = max(deg, key=lambda f: (deg[f], sizes[f], -f))
+        partners = sorted({b if a == hub else a for a, b in left if hub in (a, b)}, key=lambda f: (-sizes[f], f))
+        fixed = next((j for j in range(1, len(partners))
+                      if tuple(sorted((partners[0], partners[j]))) in left), None)
+        out.append(Structure(int(groups[hub]), int(hub), [int(p) for p in partners], fixed))
+        taken = {hub, *partners}
+        left = {p for p in left if not (set(p) & taken)}
+    return out
+
+
+def structure_frame(st, v):
+    """Start rotation ``Q`` and partner angles of a structure from free directions ``v`` (rows by family)."""
+    a = v[st.hub] / np.linalg.norm(v[st.hub])
+    b = v[st.partners[0]] - (v[st.partners[0]] @ a) * a
+    b /= np.linalg.norm(b)
+    Q = np.stack([b, np.cross(a, b), a], 1)
+    alphas = np.array([math.atan2(float(v[st.partners[j]] @ Q[:, 1]), float(v[st.partners[j]] @ Q[:, 0]))
+                       for j in st.free])
+    return Q, alphas
+
+
+def structure_directions(st, Q, alphas):
+    """``{family: direction}`` of a structure for rotation ``Q`` and free angles ``alphas``."""
+    d = {st.hub: Q[:, 2], st.partners[0]: Q[:, 0]}
+    if st.fixed90 is not None:
+        d[st.partners[st.fixed90]] = Q[:, 1]
+    for j, a in zip(st.free, alphas):
+        d[st.partners[j]] = math.cos(a) * Q[:, 0] + math.sin(a) * Q[:, 1]
+    return d
