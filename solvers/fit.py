@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
@@ -54,8 +55,6 @@ from core.geometry import (
     ARCMIN,
     align_signs,
     family_labels,
-    nearest_rotation,
-    orthogonality_residuals,
     per_curve_rms,
     point_residuals,
     poles_through,
@@ -65,7 +64,20 @@ from core.geometry import (
     vanishing_directions,
 )
 from core.lens import MODELS, LensSpecError
-from solvers.objective import Packed
+from solvers.objective import (
+    MERGE_TOL_DEG,
+    ORTH_CAP_DEG,
+    ORTH_TOL_DEG,
+    START_TOL_DEG,
+    Packed,
+    choose_structures,
+    family_directions,
+    orthogonal_pairs,
+    pair_angles,
+    pixel_scale,
+    structure_directions,
+    structure_frame,
+)
 
 TWO_PI = 2.0 * math.pi
 #: the refined centre stays within this fraction of the circle radius of the circle's centre
@@ -102,15 +114,70 @@ def vector_bounds(cls, nm, nc=0, nq=0):
 
 # -- input checks ------------------------------------------------------------
 
-def check_curves(curves, centre, min_curves=3, min_points=5, radial_tol_px=0.5):
+#: a rim arc lies within this fraction of R of the image circle: the soft rim ramp (vignetting
+#: darkens the last 5-10 % of the radius, and an edge mask narrower than the ramp lets its arcs
+#: through) and the circle's own error
+RIM_BAND_FRAC = 0.1
+#: ... and its distance from the centre changes by less than this fraction of its length: a rim
+#: whose centre is off by ``d`` from the circle's changes its radius by at most ``d / R`` per pixel
+#: along it; the circle is taken to be right within 5 % of R.  The image of a straight line near
+#: the 90 deg field angle (a horizon with the camera pitched by p) is locally an arc about a centre
+#: off by about ``p`` rad times R: lines within about 3 deg of a horizon are lost with the rim
+#: (measured: a box room's horizons at 10 deg pitch change their radius by 0.06-0.08 px per px)
+RIM_SLOPE = 0.05
+#: ... plus this (px): extraction noise is sub-pixel
+RIM_FLAT_PX = 1.5
+
+
+def rim_arcs(curves, circle, band_frac=RIM_BAND_FRAC, slope=RIM_SLOPE, flat_px=RIM_FLAT_PX):
+    """Curves that are arcs of the rim (a circle about the centre near the circle radius), not lines.
+
+    Such a curve keeps an almost constant distance from the centre, near
+    the circle radius; every radial lens maps it to a small circle about
+    the axis, which a flexible model makes a great circle by putting
+    theta = 90 deg there.  The test: the median distance of its points from
+    the circle's centre is within ``band_frac R`` of ``R`` and their distances
+    spread (5th to 95th percentile) by at most ``flat_px + slope * length``.
+    A straight line's image passes it only where it runs within about
+    ``atan(slope)`` (3 deg) of tangent to the circles about the centre all
+    along: a horizon near the 90 deg field angle, which only pins
+    theta = 90 deg at one radius and cannot be told from the rim.
+
+    Parameters
+    ----------
+    curves : CurveSet
+    circle : (cx, cy, R)
+
+    Returns
+    -------
+    list of (index, reason)
+    """
+    cx, cy, R = circle
+    out = []
+    for i, c in enumerate(curves.curves):
+        if len(c) < 3 or not np.all(np.isfinite(c)):
+            continue
+        r = np.hypot(c[:, 0] - cx, c[:, 1] - cy)
+        length = float(np.sum(np.hypot(*np.diff(c, axis=0).T)))
+        p5, med, p95 = np.percentile(r, [5, 50, 95])
+        if abs(med - R) <= band_frac * R and p95 - p5 <= flat_px + slope * length:
+            why = f"rim arc: radius {med:.1f} px (R {R:.1f}) varies {p95 - p5:.2f} px over {length:.0f} px"
+            out.append((i, why))
+    return out
+
+
+def check_curves(curves, centre, min_curves=3, min_points=5, radial_tol_px=0.5, exclude=()):
     """Indices of usable curves; UsageError for input no solver can use.
 
-    A curve is usable with at least ``min_points`` points.  A curve whose
-    points all lie within ``radial_tol_px`` of one line through the centre is
-    the image of a line through the optical axis, which every radial model
-    maps to a great circle: it carries no information.
+    A curve is usable with at least ``min_points`` points (and not in
+    ``exclude``).  A curve whose points all lie within ``radial_tol_px`` of
+    one line through the centre is the image of a line through the optical
+    axis, which every radial model maps to a great circle: it carries no
+    information.
     """
-    usable = [i for i, c in enumerate(curves.curves) if len(c) >= min_points and np.all(np.isfinite(c))]
+    skip = set(exclude)
+    usable = [i for i, c in enumerate(curves.curves)
+              if i not in skip and len(c) >= min_points and np.all(np.isfinite(c))]
     if len(usable) < min_curves:
         raise UsageError(f"need at least {min_curves} curves with >= {min_points} points, got {len(usable)}")
     cx, cy = centre
@@ -164,30 +231,227 @@ def build_lens(model, image_size, pp, params, rim_theta_max):
     return None, f"no valid lens from the fitted parameters: {last}"
 
 
+def _family_keys(cs):
+    """Internal family labels 0..K-1, one per (image, family) pair, and each one's ``(group, label)``."""
+    key = -np.ones(len(cs), int)
+    names = []
+    seen = {}
+    for i, (g, f) in enumerate(zip(cs.groups.tolist(), cs.families.tolist())):
+        if f < 0:
+            continue
+        if (g, f) not in seen:
+            seen[(g, f)] = len(names)
+            names.append((int(g), int(f)))
+        key[i] = seen[(g, f)]
+    return key, names
+
+
+def _seed_pairs(pairs, labels, fam, fam_group):
+    """The start's structure: per image, the near-orthogonal pair of the largest families, plus a
+    family near-orthogonal to both (a triple), if any.
+
+    At the start lens angles are uncertain by degrees, so the start grows from
+    the one pair most likely true (most curves in its smaller family), not
+    from every pair within the loose tolerance; the rounds at fitted lenses
+    add the others.  With no near-orthogonal pair at all the three largest
+    families are tried (the former rule), to be checked at the solution.
+    """
+    cnt = {lab: int(np.count_nonzero(fam == lab)) for lab in labels}
+    out = set()
+    for g in sorted({int(fam_group[lab]) for lab in labels}):
+        mine = [p for p in pairs if fam_group[p[0]] == g]
+        if not mine:
+            top = sorted([lab for lab in labels if fam_group[lab] == g], key=lambda lab: -cnt[lab])[:3]
+            out |= {(a, b) for a in top for b in top if a < b}
+            continue
+        a, b = max(mine, key=lambda p: (min(cnt[p[0]], cnt[p[1]]), max(cnt[p[0]], cnt[p[1]])))
+        out.add((a, b))
+        third = [c for c in labels if c not in (a, b) and tuple(sorted((a, c))) in pairs
+                 and tuple(sorted((b, c))) in pairs]
+        if third:
+            c = max(third, key=lambda c: cnt[c])
+            out |= {tuple(sorted((a, c))), tuple(sorted((b, c)))}
+    return out
+
+
+class _Problem:
+    """The least-squares problem of one fit: the lens, the centre and the structures' rotations."""
+
+    def __init__(self, cls, pk, image_size, circle, nm, refine_centre, residual, fov_deg, fov_weight,
+                 manhattan_mode, manhattan_weight):
+        self.cls, self.pk, self.image_size = cls, pk, image_size
+        self.cx0, self.cy0, self.R = circle
+        self.nm, self.nc = nm, (2 if refine_centre else 0)
+        self.residual, self.fov_deg, self.fov_weight = residual, fov_deg, fov_weight
+        self.mode, self.mweight = manhattan_mode, manhattan_weight
+        self.rim_u, self.rim_v = _rim_points(self.cx0, self.cy0, self.R)
+        self.w = np.ones(pk.n_curves)
+        self.fam = pk.families.copy()
+        self.structures, self.pairs = [], []
+        self.frames, self.alpha0 = [], []
+        self.ref_poles, self.ref_vd = None, None
+        self.s0 = 1.0
+
+    # -- parameters
+    def model_of(self, x):
+        pp = (self.cx0 + self.R * x[self.nm], self.cy0 + self.R * x[self.nm + 1]) if self.nc else (self.cx0, self.cy0)
+        return self.cls.from_vector(x[:self.nm], self.image_size, pp, self.R)
+
+    @property
+    def hard(self):
+        return self.mode == "constrained" and bool(self.structures)
+
+    @property
+    def nq(self):
+        return sum(st.n_params for st in self.structures) if self.hard else 0
+
+    def directions(self, x):
+        """``{family: direction}`` of every constrained family at ``x`` (hard mode)."""
+        d, off = {}, self.nm + self.nc
+        for st, Q0, a0 in zip(self.structures, self.frames, self.alpha0):
+            q = x[off:off + st.n_params]
+            Q = Q0 @ Rotation.from_rotvec(q[:3]).as_matrix()
+            d.update(structure_directions(st, Q, a0 + q[3:]))
+            off += st.n_params
+        return d
+
+    def free_analysis(self, x, labels):
+        rays, _ = self.model_of(x).rays(self.pk.u, self.pk.v)
+        return family_directions(rays, self.pk.idx, self.pk.n_curves, self.fam, labels)
+
+    def set_structures(self, x, structures, pairs, labels):
+        """Use ``structures`` (hard) or ``pairs`` (penalty) from ``x``: rotations start at the free directions."""
+        self.structures, self.pairs = list(structures), list(pairs)
+        self.frames, self.alpha0 = [], []
+        if structures:
+            v, _, _ = self.free_analysis(x, labels)
+            vv = np.zeros((max(labels) + 1, 3))
+            vv[labels] = v
+            for st in structures:
+                Q, a = structure_frame(st, vv)
+                self.frames.append(Q)
+                self.alpha0.append(a)
+        self.labels = list(labels)
+
+    # -- residuals
+    def terms(self, x):
+        pk = self.pk
+        m = self.model_of(x)
+        rays, ok = m.rays(pk.u, pk.v)
+        S = scatter(rays * np.sqrt(self.w[pk.idx])[:, None], pk.idx, pk.n_curves)
+        poles = smallest_eigvec(S)
+        out = {"m": m, "rays": rays, "ok": ok}
+        if self.hard:
+            d = self.directions(x)
+            con = np.isin(self.fam, list(d))
+            if np.any(con):
+                dirs = np.stack([d[f] for f in self.fam[con]])
+                poles[con] = poles_through(S[con], dirs)
+            out["dirs"] = d
+        poles = align_signs(poles, self.ref_poles)
+        out["poles"] = poles
+        res = point_residuals(rays, poles, pk.idx)
+        out["res_rad"] = res
+        if self.residual == "pixel":
+            scale = pixel_scale(m, pk, rays, poles)
+            out["scale"] = scale
+            res = res / scale[pk.idx]
+        out["res"] = res
+        if self.pairs and not self.hard:
+            lab = sorted({f for p in self.pairs for f in p})
+            vd = vanishing_directions(poles * np.sqrt(self.w)[:, None], self.fam, lab, self.ref_vd)
+            out["vd"] = vd
+            ix = {f: k for k, f in enumerate(lab)}
+            out["orth"] = np.array([math.asin(float(np.clip(vd[ix[a]] @ vd[ix[b]], -1, 1)))
+                                    for a, b in self.pairs])
+        if self.fov_deg is not None:
+            rr, _ = m.rays(self.rim_u, self.rim_v)
+            out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(self.fov_deg) / 2
+        return out
+
+    def fun(self, x):
+        t = self.terms(x)
+        N = len(self.pk.u)
+        parts = [t["res"] * np.sqrt(self.w[self.pk.idx])]
+        if "orth" in t:
+            parts.append(self.mweight * math.sqrt(N) * t["orth"] / self.s0)
+        if self.fov_deg is not None:
+            parts.append(self.fov_weight * math.sqrt(N / len(self.rim_u)) * t["rim"] / self.s0)
+        return np.concatenate(parts)
+
+    def solve(self, xm, bounds_of, tol, max_nfev, q=None):
+        """Least squares from the model part ``xm`` (+ centre), the structures' parameters from ``q`` or 0."""
+        x = np.concatenate([xm[:self.nm + self.nc] if len(xm) >= self.nm + self.nc else
+                            np.concatenate([xm, np.zeros(self.nc)]), np.zeros(self.nq) if q is None else q])
+        lo, hi = bounds_of(self.nm, self.nc, self.nq)
+        if lo is not None:
+            eps = np.where(np.isfinite(lo), 1e-9 * np.maximum(1, np.abs(np.where(np.isfinite(lo), lo, 0))), 0)
+            x = np.clip(x, lo + eps, hi)
+            bounds = (lo, hi)
+        else:
+            bounds = (-np.inf, np.inf)
+        self.ref_poles, self.ref_vd = None, None
+        self.s0 = 1.0
+        t = self.terms(x)  # fix the sign references and the residual scale at the start point
+        self.ref_poles, self.ref_vd = t["poles"], t.get("vd")
+        if self.residual == "pixel":
+            self.s0 = float(np.median(t["scale"]))
+        return least_squares(self.fun, x, method="trf", x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
+                             max_nfev=max_nfev, bounds=bounds)
+
+
+def _start_fovs(cls, nominal, given):
+    """The nominal field of view first, then the multi-start's others within the model's limit."""
+    fovs = [float(nominal)] + [float(f) for f in (MULTISTART_FOVS_DEG if given is None else given)]
+    lim = float(getattr(cls, "max_fov_deg", 360.0))
+    out = []
+    for f in fovs:
+        f = min(f, 0.98 * lim)
+        if f > 0 and all(abs(f - g) > 1.0 for g in out):
+            out.append(f)
+    return out
+
+
+#: the multi-start's nominal fields of view (deg), beside ``nominal_fov_deg``: the objective has
+#: several basins (a stiff model's start decides which one it ends in)
+MULTISTART_FOVS_DEG = (150.0, 220.0)
+#: function evaluations of the multi-start's probe: a start whose objective is not below the best
+#: one's after them is abandoned (the fits from the nominal start converge in about 15-40)
+MULTISTART_PROBE_NFEV = 8
+#: another start replaces the nominal one only when its objective is lower by this fraction
+#: (equal minima reached from several starts differ by rounding only)
+MULTISTART_GAIN = 1e-6
+
+
 def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, refine_centre=False, robust=False,
                nominal_fov_deg=185.0, manhattan_mode="constrained", manhattan_weight=1.0, fov_weight=1.0,
                max_points_per_curve=None, x0=None, max_nfev=400, robust_rounds=4, robust_scale=3.0,
-               tol=1e-12) -> FitResult:
+               tol=1e-12, residual="pixel", start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
+               orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
+               max_structure_rounds=5, reject_rim=True) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
     ----------
     curves : CurveSet
-        Images of straight lines (pixels) with family labels and the circle.
+        Images of straight lines (pixels) with family labels and the circle;
+        curves of several images of the camera carry their image in
+        ``groups`` (:meth:`CurveSet.concat`): one lens is fitted to all,
+        each image with its own structures and rotations.
     family : str
         A zoo model name (``core.lens.MODELS``).
     manhattan : bool
-        Require the vanishing directions of the three largest families of
-        parallel lines (labels >= 0, >= 2 curves each) to be mutually
-        orthogonal.
+        Use the structure constraints: orthogonality between families whose
+        directions are orthogonal at the solution (see the module docstring:
+        merged families, a Manhattan triple, an Atlanta world or one plane's
+        pair, chosen and rechecked until stable).
     manhattan_mode : {"constrained", "penalty"}
-        ``"constrained"`` (default): the three directions are the columns of
-        a rotation Q fitted with the lens, and every curve of those families
-        gets the best great circle *through* its family's direction (the
-        constraint holds exactly; no weight).  ``"penalty"``: free poles,
-        vanishing directions as the smallest eigenvectors of the families'
-        pole scatters, and ``manhattan_weight * sqrt(N) * asin(v_a . v_b)``
-        added as residuals.
+        ``"constrained"`` (default): each structure's directions are built
+        from a rotation (and free angles) fitted with the lens, and every
+        curve of those families gets the best great circle *through* its
+        family's direction.  ``"penalty"``: free poles, vanishing directions
+        as the smallest eigenvectors of the families' pole scatters, and
+        ``manhattan_weight * sqrt(N) * asin(v_a . v_b)`` per chosen pair.
     fov_deg : float or None
         Pin theta at the image circle to ``fov_deg / 2`` (16 rim points,
         weight ``fov_weight * sqrt(N / 16)`` each).
@@ -197,11 +461,29 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         Cauchy weights per curve (IRLS on per-curve RMS, scale
         ``robust_scale`` x the median curve RMS), ``robust_rounds`` rounds.
     nominal_fov_deg : float
-        Field of view of the equidistant start.
+        Field of view of the (first) equidistant start.
     max_points_per_curve : int or None
         Keep at most this many points per curve (evenly spaced).
     x0 : sequence or None
-        Start vector of the model part (the family's vector form, ``to_vector(R)``).
+        Start vector of the model part (the family's vector form,
+        ``to_vector(R)``); no multi-start then.
+    residual : {"pixel", "angle"}
+        ``"pixel"`` (default): each curve's great-circle residuals divided by
+        the angle a pixel subtends across it (:func:`solvers.objective.pixel_scale`):
+        scale-free, a common scaling of the field angles does not lower it.
+        ``"angle"``: the paper's radians.
+    start_fovs_deg : sequence of float or None
+        The multi-start's other nominal fields of view (default
+        :data:`MULTISTART_FOVS_DEG`; ``()`` for one start); the lowest
+        objective with the final structures is kept; each other start is
+        probed with :data:`MULTISTART_PROBE_NFEV` evaluations and finished
+        only while it is below the best.
+    orth_tol_deg, orth_cap_deg, merge_tol_deg, start_tol_deg : float
+        The structure tolerances (:mod:`solvers.objective`).
+    max_structure_rounds : int
+        Most refits while the chosen constraints change.
+    reject_rim : bool
+        Leave out rim arcs (:func:`rim_arcs`).
 
     Returns
     -------
@@ -211,113 +493,153 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     cls = family_class(family)
     if manhattan_mode not in ("constrained", "penalty"):
         raise UsageError(f"manhattan_mode must be 'constrained' or 'penalty', got {manhattan_mode!r}")
+    if residual not in ("pixel", "angle"):
+        raise UsageError(f"residual must be 'pixel' or 'angle', got {residual!r}")
     cx0, cy0, R, circle_src = _circle_of(curves)
-    usable = check_curves(curves, (cx0, cy0))
+    rim = rim_arcs(curves, (cx0, cy0, R)) if reject_rim and curves.circle is not None else []
+    usable = check_curves(curves, (cx0, cy0), exclude=[i for i, _ in rim])
     cs = curves.subset(usable)
-    labels = family_labels(cs.families)
-    if manhattan and len(labels) < 3:
-        raise UsageError(f"the Manhattan term needs >= 3 line families with >= 2 curves each, got {len(labels)}")
-    if manhattan:  # the three largest families are the room's axes
-        counts = {l: int(np.count_nonzero(cs.families == l)) for l in labels}
-        labels = sorted(sorted(labels, key=lambda l: -counts[l])[:3])
+    key, names = _family_keys(cs)
+    cs.families = key
+    all_labels = family_labels(key)
+    if manhattan and len(all_labels) < 2:
+        raise UsageError(f"the orthogonality constraints need >= 2 line families with >= 2 curves each, "
+                         f"got {len(all_labels)}")
     pk = Packed.from_curves(cs, max_points_per_curve)
     N = len(pk.u)
     theta_nom = math.radians(nominal_fov_deg) / 2
-    xm = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom) if x0 is None else x0, float)
-    nm = len(xm)
-    nc = 2 if refine_centre else 0
-    hard = manhattan and manhattan_mode == "constrained"
-    nq = 3 if hard else 0
-    x_init = np.concatenate([xm, np.zeros(nc + nq)])
-    bounds = vector_bounds(cls, nm, nc, nq)
-    if bounds is not None:
-        lo, hi = bounds
-        eps = np.where(np.isfinite(lo), 1e-9 * np.maximum(1, np.abs(np.where(np.isfinite(lo), lo, 0))), 0)
-        x_init = np.clip(x_init, lo + eps, hi)
+    xm0 = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom) if x0 is None else x0, float)
+    nm = len(xm0)
+    prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, refine_centre, residual, fov_deg, fov_weight,
+                    manhattan_mode, manhattan_weight)
+    fam_group = np.array([g for g, _ in names], int)
+
+    def bounds_of(nm_, nc_, nq_):
+        b = vector_bounds(cls, nm_, nc_, nq_)
+        return (None, None) if b is None else b
+
+    nfev = njev = 0
+    rounds_log, merged_log, tabu, drops = [], [], set(), {}
+    x = np.concatenate([xm0, np.zeros(prob.nc)])
+    sol = None
+    if manhattan:
+        # -- structure rounds: choose the orthogonal pairs at the current lens, refit, recheck
+        chosen = None
+        for rnd in range(max_structure_rounds + 1):
+            labels = family_labels(prob.fam)
+            v, sig, _ = prob.free_analysis(x, labels)
+            # merge families of one image whose directions coincide (one 3D direction, one family)
+            ang = pair_angles(v)
+            merged_now = False
+            for a in range(len(labels)):
+                for b in range(a + 1, len(labels)):
+                    la, lb = labels[a], labels[b]
+                    if sol is not None and fam_group[la] == fam_group[lb] and ang[a, b] <= merge_tol_deg:
+                        big, small = (la, lb) if np.sum(prob.fam == la) >= np.sum(prob.fam == lb) else (lb, la)
+                        prob.fam[prob.fam == small] = big
+                        merged_log.append({"group": int(fam_group[big]), "into": list(names[big]),
+                                           "merged": list(names[small]), "angle_deg": round(float(ang[a, b]), 3),
+                                           "tol_deg": merge_tol_deg, "round": rnd})
+                        merged_now = True
+                        break
+                if merged_now:
+                    break
+            if merged_now:
+                chosen = None  # the families changed: choose again
+                continue
+            idx_pairs, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg,
+                                                start_tol_deg if sol is None else None)
+            pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu
+            if sol is None:
+                pairs = _seed_pairs(pairs, labels, prob.fam, fam_group)
+            sizes = np.bincount(prob.fam[prob.fam >= 0], minlength=len(names))
+            structures = choose_structures(sorted(pairs), sizes, fam_group)
+            enforced = {p for st in structures for p in st.pairs()}
+            rounds_log.append({"round": rnd, "lens": "start" if sol is None else "fitted",
+                               "pairs": [[list(names[labels[r["pair"][0]]]), list(names[labels[r["pair"][1]]]),
+                                          r["angle_deg"], r["tol_deg"], r["orthogonal"]] for r in table],
+                               "enforced": sorted([list(names[a]), list(names[b])] for a, b in enforced)})
+            if sol is not None and enforced == chosen:
+                break
+            if chosen is not None:  # a pair dropped twice is not tried again (no cycles)
+                for p in chosen - enforced:
+                    drops[p] = drops.get(p, 0) + 1
+                tabu |= {p for p, k in drops.items() if k >= 2}
+            chosen = enforced
+            prob.set_structures(x, structures, sorted(enforced), labels)
+            sol = prob.solve(x, bounds_of, tol, max_nfev)
+            nfev += sol.nfev
+            njev += sol.njev or 0
+            x = sol.x[:nm + prob.nc]
     else:
-        bounds = (-np.inf, np.inf)
-    rim_u, rim_v = _rim_points(cx0, cy0, R)
-    fam_col = np.full(pk.n_curves, -1)
-    for k, l in enumerate(labels if manhattan else []):
-        fam_col[pk.families == l] = k
-    in_m = fam_col >= 0
-    state = {"poles": None, "vd": None, "w": np.ones(pk.n_curves), "Q0": np.eye(3)}
-
-    def model_of(x):
-        pp = (cx0 + R * x[nm], cy0 + R * x[nm + 1]) if refine_centre else (cx0, cy0)
-        return cls.from_vector(x[:nm], cs.image_size, pp, R)
-
-    def rotation_of(x):
-        return state["Q0"] @ Rotation.from_rotvec(x[nm + nc:nm + nc + 3]).as_matrix()
-
-    def terms(x):
-        m = model_of(x)
-        rays, ok = m.rays(pk.u, pk.v)
-        w = state["w"]
-        S = scatter(rays * np.sqrt(w[pk.idx])[:, None], pk.idx, pk.n_curves)
-        poles = smallest_eigvec(S)
-        out = {"m": m, "rays": rays, "ok": ok}
-        if hard:
-            Q = rotation_of(x)
-            poles[in_m] = poles_through(S[in_m], Q.T[fam_col[in_m]])
-            out["vd"] = Q.T.copy()
-            out["orth"] = np.zeros(3)
-        poles = align_signs(poles, state["poles"])
-        out["poles"] = poles
-        out["res"] = point_residuals(rays, poles, pk.idx)
-        if manhattan and not hard:
-            vd = vanishing_directions(poles * np.sqrt(w)[:, None], pk.families, labels, state["vd"])
-            out["vd"] = vd
-            out["orth"] = orthogonality_residuals(vd)
-        if fov_deg is not None:
-            rr, _ = m.rays(rim_u, rim_v)
-            out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(fov_deg) / 2
-        return out
-
-    def fun(x):
-        t = terms(x)
-        parts = [t["res"] * np.sqrt(state["w"][pk.idx])]
-        if manhattan and not hard:
-            parts.append(manhattan_weight * math.sqrt(N) * t["orth"])
-        if fov_deg is not None:
-            parts.append(fov_weight * math.sqrt(N / len(rim_u)) * t["rim"])
-        return np.concatenate(parts)
-
-    def solve(x):
-        if hard:
-            x = x.copy()
-            if state.get("q_set"):  # keep the rotation reached so far
-                state["Q0"] = rotation_of(x)
-            else:  # start at the orthogonalised free vanishing directions of the start lens
-                rays, _ = model_of(x).rays(pk.u, pk.v)
-                S = scatter(rays * np.sqrt(state["w"][pk.idx])[:, None], pk.idx, pk.n_curves)
-                vd = vanishing_directions(smallest_eigvec(S) * np.sqrt(state["w"])[:, None], pk.families, labels)
-                state["Q0"] = nearest_rotation(vd.T)
-                state["q_set"] = True
-            x[nm + nc:] = 0.0
-        state["poles"] = None
-        t = terms(x)  # fix the sign references at the start point
-        state["poles"] = t["poles"]
-        state["vd"] = t.get("vd")
-        return least_squares(fun, x, method="trf", x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
-                             max_nfev=max_nfev, bounds=bounds)
-
-    sol = solve(x_init)
-    nfev, njev = sol.nfev, (sol.njev or 0)
+        sol = prob.solve(x, bounds_of, tol, max_nfev)
+        nfev += sol.nfev
+        njev += sol.njev or 0
+    # -- multi-start from other nominal fields of view, with the final structures
+    starts = []
+    if x0 is None and (start_fovs_deg is None or len(start_fovs_deg)):
+        fovs = _start_fovs(cls, nominal_fov_deg, start_fovs_deg)
+        starts.append({"start_fov_deg": fovs[0], "cost": float(sol.cost), "completed": True})
+        best, best_frames, best_row = sol, (prob.frames, prob.alpha0), 0
+        for f in fovs[1:]:
+            try:
+                xs = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), math.radians(f) / 2), float)
+            except (LensSpecError, ValueError) as e:
+                starts.append({"start_fov_deg": f, "error": str(e)})
+                continue
+            xs = np.concatenate([xs, np.zeros(prob.nc)])
+            if prob.structures:
+                prob.set_structures(xs, prob.structures, prob.pairs, family_labels(prob.fam))
+            # a short run first: a start that is not below the best after it is abandoned
+            s2 = prob.solve(xs, bounds_of, tol, min(MULTISTART_PROBE_NFEV, max_nfev))
+            nfev += s2.nfev
+            njev += s2.njev or 0
+            done = s2.status > 0
+            if not done and s2.cost < best.cost * (1 - MULTISTART_GAIN):
+                s2 = prob.solve(s2.x[:nm + prob.nc], bounds_of, tol, max_nfev, s2.x[nm + prob.nc:])
+                nfev += s2.nfev
+                njev += s2.njev or 0
+                done = s2.status > 0
+            starts.append({"start_fov_deg": f, "cost": float(s2.cost), "completed": bool(done)})
+            if done and s2.cost < best.cost * (1 - MULTISTART_GAIN):
+                best, best_frames, best_row = s2, (prob.frames, prob.alpha0), len(starts) - 1
+        for k, row in enumerate(starts):
+            row["kept"] = k == best_row
+        sol = best
+        prob.frames, prob.alpha0 = best_frames
+    if not starts:
+        starts.append({"start_fov_deg": float(nominal_fov_deg) if x0 is None else None, "cost": float(sol.cost),
+                       "completed": bool(sol.status > 0), "kept": True})
+    x_sol = sol.x
+    if prob.structures:
+        # re-anchor the structures' frames at the kept solution (for the robust rounds and the report)
+        d = prob.directions(x_sol)
+        labels = family_labels(prob.fam)
+        frames, alphas = [], []
+        for st in prob.structures:
+            vv = np.zeros((max(labels) + 1, 3))
+            for f, dv in d.items():
+                vv[f] = dv
+            Q, a = structure_frame(st, vv)
+            frames.append(Q)
+            alphas.append(a)
+        prob.frames, prob.alpha0 = frames, alphas
+        x_sol = np.concatenate([x_sol[:nm + prob.nc], np.zeros(prob.nq)])
     rejected, rounds = [], 0
     if robust:
         for rounds in range(1, robust_rounds + 1):
-            t = terms(sol.x)
+            t = prob.terms(x_sol)
             crms = per_curve_rms(t["res"], pk.idx, pk.n_curves)
             s = robust_scale * max(float(np.median(crms)), 1e-12)
-            state["w"] = 1.0 / (1.0 + (crms / s) ** 2)
-            sol = solve(sol.x)
+            prob.w = 1.0 / (1.0 + (crms / s) ** 2)
+            sol = prob.solve(x_sol[:nm + prob.nc], bounds_of, tol, max_nfev, x_sol[nm + prob.nc:])
             nfev += sol.nfev
             njev += sol.njev or 0
-        rejected = [int(usable[i]) for i in np.nonzero(state["w"] < 0.1)[0]]
-    t = terms(sol.x)
+            x_sol = sol.x
+        rejected = [int(usable[i]) for i in np.nonzero(prob.w < 0.1)[0]]
+    t = prob.terms(x_sol)
     m = t["m"]
-    params = cls.params_from_vector(sol.x[:nm], R)
+    params = cls.params_from_vector(x_sol[:nm], R)
     pp = m.principal_point
     # field of view of the fitted lens: the largest theta it reaches on the circle
     ru, rv = _rim_points(cx0, cy0, R, 360)
@@ -333,28 +655,54 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     converged = bool(sol.status > 0) and lens is not None and not lens_reason and not collapse
     reason = "" if converged else "; ".join(r for r in (
         "" if sol.status > 0 else f"least_squares: {sol.message}", lens_reason, collapse) if r)
+    res_px = t["res"] if residual == "pixel" else None
     diag = {
         "family": family, "manhattan": bool(manhattan), "manhattan_mode": manhattan_mode if manhattan else None,
-        "fov_deg_pinned": fov_deg, "refine_centre": bool(refine_centre),
-        "robust": bool(robust), "residual_rms_arcmin": rms_arcmin(t["res"]),
+        "fov_deg_pinned": fov_deg, "refine_centre": bool(refine_centre), "residual": residual,
+        "robust": bool(robust), "residual_rms_arcmin": rms_arcmin(t["res_rad"]),
+        "residual_rms_px": float(np.sqrt(np.mean(res_px ** 2))) if res_px is not None and N else None,
         "iterations": int(njev if njev else nfev), "nfev": int(nfev), "time_s": time.perf_counter() - t_start,
         "converged": converged, "reason": reason, "optimizer_message": sol.message,
         "cost": float(sol.cost), "n_curves": pk.n_curves, "n_points": N, "curves_used": [int(i) for i in usable],
+        "n_groups": int(cs.n_groups),
+        "rejected_rim_curves": [{"curve": int(i), "reason": r} for i, r in rim],
         "invalid_point_frac": float(np.mean(~t["ok"])) if N else 0.0,
         "circle": [cx0, cy0, R], "circle_source": circle_src, "principal_point": [float(pp[0]), float(pp[1])],
         "rim_theta_deg": rim_mean_deg,
-        "params": params, "x": sol.x.tolist(), "families_used": labels,
+        "params": params, "x": x_sol.tolist(),
+        "multistart": starts,
     }
+    ok_costs = [s["cost"] for s in starts if "cost" in s]
+    if ok_costs:
+        diag["multistart_cost_spread"] = float(max(ok_costs) - min(ok_costs))
     if manhattan:
-        diag["orthogonality_arcmin"] = (np.abs(t["orth"]) * ARCMIN).tolist()
-        diag["vanishing_directions"] = t["vd"].tolist()
-        # the same with every curve's own pole (no constraint): how orthogonal the data say they are
-        free = smallest_eigvec(scatter(t["rays"] * np.sqrt(state["w"][pk.idx])[:, None], pk.idx, pk.n_curves))
-        vfree = vanishing_directions(free * np.sqrt(state["w"])[:, None], pk.families, labels)
-        diag["free_orthogonality_arcmin"] = (np.abs(orthogonality_residuals(vfree)) * ARCMIN).tolist()
+        labels = family_labels(prob.fam)
+        v, sig, _ = prob.free_analysis(x_sol, labels)
+        ix = {f: k for k, f in enumerate(labels)}
+        ang = pair_angles(v)
+        used = {f for p in prob.pairs for f in p}
+        diag["families_used"] = sorted({names[f][1] for f in used})
+        diag["structures"] = [st.to_dict(lambda f: list(names[f])) for st in prob.structures]
+        diag["constraints"] = [{"pair": [list(names[a]), list(names[b])],
+                                "free_angle_deg": float(ang[ix[a], ix[b]]),
+                                "sigma_deg": float(math.degrees(math.hypot(sig[ix[a]], sig[ix[b]])))}
+                               for a, b in prob.pairs]
+        diag["unconstrained_families"] = [list(names[f]) for f in labels if f not in used]
+        diag["merged_families"] = merged_log
+        diag["structure_rounds"] = rounds_log
+        diag["dropped_constraints"] = sorted([list(names[a]), list(names[b])] for a, b in drops
+                                             if (a, b) not in set(prob.pairs))
+        if not prob.pairs:
+            diag["structure_note"] = "no orthogonal pair of families verified: straightness only (scale not pinned)"
+        orth = [math.asin(float(np.clip(abs(t["dirs"][a] @ t["dirs"][b]), 0, 1))) for a, b in prob.pairs] \
+            if prob.hard else (np.abs(t["orth"]).tolist() if "orth" in t else [])
+        diag["orthogonality_arcmin"] = (np.abs(np.asarray(orth, float)) * ARCMIN).tolist()
+        diag["vanishing_directions"] = ([t["dirs"][f].tolist() for f in sorted(used)] if prob.hard
+                                        else t["vd"].tolist() if "vd" in t else [])
+        diag["free_orthogonality_arcmin"] = [abs(90.0 - float(ang[ix[a], ix[b]])) * 60.0 for a, b in prob.pairs]
     if robust:
         diag["robust_rounds"] = rounds
-        diag["curve_weights"] = state["w"].tolist()
+        diag["curve_weights"] = prob.w.tolist()
         diag["rejected_curves"] = rejected
     if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
         diag["params"] = lens.paper_params(R)
