@@ -213,9 +213,10 @@ def test_degenerate_inputs_raise_usage_errors():
                       np.array([0, 1, 2, 0]), cs.image_size, cs.circle)
     with pytest.raises(UsageError, match="centre"):
         registry.solve("paper", curves=radial)
-    two = cs.subset(np.nonzero(cs.families != 2)[0])
-    with pytest.raises(UsageError, match="3 line families"):
-        registry.solve("paper+manhattan", curves=two)
+    # two orthogonal families are one plane's pair (a structure of their own); one family is not
+    one = cs.subset(np.nonzero(cs.families == 0)[0])
+    with pytest.raises(UsageError, match="2 line families"):
+        registry.solve("paper+manhattan", curves=one)
     with pytest.raises(UsageError, match="unknown solver"):
         registry.solve("nope", curves=cs)
     with pytest.raises(UsageError, match="target-based"):
