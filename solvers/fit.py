@@ -7,19 +7,39 @@ scaled by the circle radius, ``vector_bounds``, the start ``initial``); :func:`f
 ``scipy.optimize.least_squares``,
 
 * the paper's objective: every point's spherical distance to its curve's
-  great circle (pole = smallest eigenvector of the curve's scatter),
-* plus, optionally, the Manhattan constraint: the vanishing directions of
-  the three largest line families are the columns of a rotation Q (three
-  more parameters) and every curve of those families is fitted with the
-  best great circle *through* its family's direction — orthogonality holds
-  exactly and no weight is needed (``manhattan_mode="constrained"``, the
-  default).  The alternative ``"penalty"`` keeps free poles and adds
-  ``manhattan_weight * sqrt(N points) * asin(v_a . v_b)`` for the free
-  vanishing directions (each the smallest eigenvector of its family's pole
-  scatter); it is noisier, because a short arc's pole, and so a free
-  vanishing direction, is poorly determined,
+  great circle (pole = smallest eigenvector of the curve's scatter), by
+  default divided by the angle one pixel subtends across the curve
+  (``residual="pixel"``, :func:`solvers.objective.pixel_scale`): a common
+  scaling of the field angles leaves it unchanged, where the paper's radians
+  (``residual="angle"``) reward shrinking the field,
+* plus, optionally (``manhattan=True``), structure constraints checked
+  before they are used: rim arcs are left out (:func:`rim_arcs`); families of
+  one image whose free vanishing directions coincide within
+  :data:`~solvers.objective.MERGE_TOL_DEG` at the fitted lens are merged;
+  orthogonality is imposed only between families whose free directions are
+  orthogonal within ``max(ORTH_TOL_DEG, 3 sigma)`` at the solution (a
+  Manhattan triple, an Atlanta world: one vertical, several horizontals, or
+  one plane's pair; :class:`~solvers.objective.Structure`).  The start
+  grows from the near-orthogonal pair of the largest families at a nominal
+  lens (loose tolerance), then fit -> free directions -> the pairs within
+  tolerance -> refit, until the chosen set is stable (a pair dropped twice
+  is not tried again).  Each structure's directions are built from a
+  rotation (and one angle per extra Atlanta horizontal) fitted with the lens,
+  and every curve of those families gets the best great circle *through*
+  its family's direction, so the constraints hold exactly
+  (``manhattan_mode="constrained"``); ``"penalty"`` keeps free poles and adds
+  ``manhattan_weight * sqrt(N points) * asin(v_a . v_b)`` per chosen pair.
+  Families in no structure still count for straightness.  The diagnostics
+  list the structures, constraints (with their free angles), merged,
+  dropped and unconstrained families, and every round,
 * plus, optionally, a rim pin: ``theta`` at the image circle equal to half a
   known field of view, weighted by ``fov_weight * sqrt(N / 16)`` per rim point.
+
+Several images of one camera (:meth:`CurveSet.concat`, ``groups``): one lens
+is fitted to all curves; structures are chosen per image and every image has
+its own rotations.  Multi-start: with the final structures the fit is also
+started from other nominal fields of view (:data:`MULTISTART_FOVS_DEG`) and
+the lowest objective is kept (``diagnostics["multistart"]``).
 
 Options off by default: joint refinement of the centre (``refine_centre``;
 the parametric baselines turn it on, as "f + centre"), and a robust loss for
