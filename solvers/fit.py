@@ -8,10 +8,11 @@ scaled by the circle radius, ``vector_bounds``, the start ``initial``); :func:`f
 
 * the paper's objective: every point's spherical distance to its curve's
   great circle (pole = smallest eigenvector of the curve's scatter), by
-  default divided by the angle one pixel subtends across the curve
-  (``residual="pixel"``, :func:`solvers.objective.pixel_scale`): a common
-  scaling of the field angles leaves it unchanged, where the paper's radians
-  (``residual="angle"``) reward shrinking the field,
+  divided, in the well-posed fits (``manhattan=True``, by default), by the
+  angle one pixel subtends across the curve (``residual="pixel"``,
+  :func:`solvers.objective.pixel_scale`): a common scaling of the field
+  angles leaves it unchanged, where the paper's radians (``residual="angle"``,
+  the default of the paper's own solvers) reward shrinking the field,
 * plus, optionally (``manhattan=True``), structure constraints checked
   before they are used: rim arcs are left out (:func:`rim_arcs`); families of
   one image whose free vanishing directions coincide within
@@ -446,7 +447,7 @@ MULTISTART_GAIN = 1e-6
 def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, refine_centre=False, robust=False,
                nominal_fov_deg=185.0, manhattan_mode="constrained", manhattan_weight=1.0, fov_weight=1.0,
                max_points_per_curve=None, x0=None, max_nfev=400, robust_rounds=4, robust_scale=3.0,
-               tol=1e-12, residual="pixel", start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
+               tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
                orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
                max_structure_rounds=5, reject_rim=True) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
@@ -487,11 +488,14 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     x0 : sequence or None
         Start vector of the model part (the family's vector form,
         ``to_vector(R)``); no multi-start then.
-    residual : {"pixel", "angle"}
-        ``"pixel"`` (default): each curve's great-circle residuals divided by
-        the angle a pixel subtends across it (:func:`solvers.objective.pixel_scale`):
+    residual : {"pixel", "angle"} or None
+        ``"pixel"``: each curve's great-circle residuals divided by the angle
+        a pixel subtends across it (:func:`solvers.objective.pixel_scale`):
         scale-free, a common scaling of the field angles does not lower it.
-        ``"angle"``: the paper's radians.
+        ``"angle"``: the paper's radians.  None (default): ``"pixel"`` with
+        the structure constraints, ``"angle"`` without them, so that the
+        paper's own solvers (``paper``, ``paper+fov`` and the plain
+        baselines) keep the paper's objective exactly.
     start_fovs_deg : sequence of float or None
         The multi-start's other nominal fields of view (default
         :data:`MULTISTART_FOVS_DEG`; ``()`` for one start); the lowest
@@ -513,6 +517,8 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     cls = family_class(family)
     if manhattan_mode not in ("constrained", "penalty"):
         raise UsageError(f"manhattan_mode must be 'constrained' or 'penalty', got {manhattan_mode!r}")
+    if residual is None:
+        residual = "pixel" if manhattan else "angle"
     if residual not in ("pixel", "angle"):
         raise UsageError(f"residual must be 'pixel' or 'angle', got {residual!r}")
     cx0, cy0, R, circle_src = _circle_of(curves)
