@@ -192,7 +192,7 @@ def test_pixel_residual_does_not_reward_shrinking():
 
 def test_pinned_scale_fit_residual():
     """paper_poly with theta(R) pinned at s x 92.5 deg: the radian residual rewards s = 0.25 over 0.5,
-    the pixel residual does not (measured 13.3 -> 8.2 arcmin; 1.07 -> 1.31 px; 0.10 px at s = 1)."""
+    the pixel residual does not (measured 13.5 -> 8.4 arcmin; 1.09 -> 1.34 px; 0.098 px at s = 1)."""
     m = lens.preset("equisolid", (512, 512), 185.0)
     cs = from_truth(synthetic_room(m), sigma_px=0.1, seed=0)
     out = {}
