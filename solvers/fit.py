@@ -733,7 +733,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
         diag["params"] = lens.paper_params(R)
     diag["x_cov"] = parameter_covariance(sol.jac, sol.fun).tolist()
-    diag["x_layout"] = {"model": nm, "centre": nc, "rotation": nq}
+    diag["x_layout"] = {"model": nm, "centre": prob.nc, "rotation": prob.nq}
     return FitResult(lens, diag)
 
 

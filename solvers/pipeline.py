@@ -30,7 +30,6 @@ from core.geometry import (
     disc_grid,
     field_angle,
     great_circle_residuals,
-    orthogonality_residuals,
     ray_angle,
     valley_map,
     vanishing_directions,
@@ -178,12 +177,12 @@ def check_degenerate(curves, solver, circle):
         raise UsageError(f"fewer than three usable curves ({n_use} found); nothing to fit")
     if n_off == 0:
         raise UsageError("all curves pass through the image centre (radial lines carry no lens information)")
-    if "manhattan" in solver:
+    if "manhattan" in solver:  # a structure needs at least one pair of families (one plane's two directions)
         fam = curves.families[curves.families >= 0]
         counts = np.bincount(fam) if fam.size else np.zeros(0, int)
         k = int(np.count_nonzero(counts >= 2))
-        if k < 3:
-            raise UsageError(f"solver {solver} needs three parallel-line families with >= 2 curves each, "
+        if k < 2:
+            raise UsageError(f"solver {solver} needs two parallel-line families with >= 2 curves each, "
                              f"found {k}; try --solver paper")
 
 
@@ -335,6 +334,44 @@ VALLEY_CHI2 = 4.0
 VALLEY_A = np.geomspace(0.5, 2.0, 49)
 
 
+def structure_pairs(curves, diagnostics):
+    """The orthogonal family pairs a fit used, as labels of ``curves``: ``(pairs, family label per curve)``.
+
+    Reads the fit's ``constraints`` (pairs of ``(image, family)``) after its
+    ``merged_families`` (one 3D direction, one family); an older fit's
+    ``families_used`` means every pair of them.
+    """
+    groups = np.asarray(getattr(curves, "groups", np.zeros(len(curves), int)), int)
+    fams = np.asarray(curves.families, int).copy()
+    if not diagnostics.get("manhattan"):
+        return [], fams
+    if "constraints" not in diagnostics:
+        labels = [int(v) for v in diagnostics.get("families_used", []) if np.count_nonzero(fams == v) >= 2]
+        return [(a, b) for i, a in enumerate(labels) for b in labels[i + 1:]], fams
+    key = {}
+    for m in diagnostics.get("merged_families", []):
+        key[tuple(m["merged"])] = tuple(m["into"])
+    code = {}
+    out = -np.ones(len(fams), int)
+    for i, (g, f) in enumerate(zip(groups.tolist(), fams.tolist())):
+        if f < 0:
+            continue
+        k = (g, f)
+        while k in key:
+            k = key[k]
+        out[i] = code.setdefault(k, len(code))
+    pairs = []
+    for c in diagnostics["constraints"]:
+        a, b = (tuple(v) for v in c["pair"])
+        while a in key:
+            a = key[a]
+        while b in key:
+            b = key[b]
+        if a in code and b in code and np.count_nonzero(out == code[a]) >= 2 and np.count_nonzero(out == code[b]) >= 2:
+            pairs.append((code[a], code[b]))
+    return pairs, out
+
+
 def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
@@ -358,25 +395,29 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
         angular displacement of the rays inside the image circle and the
         frame at the interval's farther end).
     """
-    pts = np.concatenate(curves.curves)
-    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(curves.curves)])
+    used = diagnostics.get("curves_used")
+    keep = np.arange(len(curves)) if used is None else np.asarray(used, int)
+    cs = curves.subset(keep)
+    pts = np.concatenate(cs.curves)
+    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
     d, ok = lens.unproject(pts)
     d, idx = d[ok], idx[ok]
     ids, idx = np.unique(idx, return_inverse=True)
-    fams = np.asarray(curves.families)[ids]
     n_c = len(ids)
     sigma = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-9)
     N = len(d)
-    labels = [int(v) for v in diagnostics.get("families_used", [])] if diagnostics.get("manhattan") else []
-    labels = [l for l in labels if np.count_nonzero(fams == l) >= 2]
+    pairs, fams = structure_pairs(cs, diagnostics)
+    fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
 
     def chi2(a):
         c = 0.0
-        if len(labels) >= 2:
+        if pairs:
             _, poles = great_circle_residuals(valley_map(d, a), idx, n_c)
-            vd = vanishing_directions(poles, fams, labels)
-            c += N * float(np.sum(orthogonality_residuals(vd) ** 2)) / sigma ** 2
+            labels = sorted({f for p in pairs for f in p})
+            vd = dict(zip(labels, vanishing_directions(poles, fams, labels)))
+            dots = np.array([vd[f] @ vd[g] for f, g in pairs])
+            c += N * float(np.sum(np.arcsin(np.clip(dots, -1, 1)) ** 2)) / sigma ** 2
         if prior is not None and rim is not None:
             t = math.atan2(a * math.sin(math.radians(rim)), math.cos(math.radians(rim)))
             c += ((math.degrees(t) - prior[0]) / prior[1]) ** 2

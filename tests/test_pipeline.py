@@ -41,7 +41,7 @@ def test_degenerate_curves_are_one_usage_error():
     with pytest.raises(UsageError, match="fewer than three"):
         pipeline.calibrate(curves=cs.subset([0, 1]))
     one_family = cs.subset(np.nonzero(cs.families == cs.families[0])[0])
-    with pytest.raises(UsageError, match="three parallel-line families"):
+    with pytest.raises(UsageError, match="two parallel-line families"):
         pipeline.calibrate(curves=one_family, solver="paper+manhattan")
     with pytest.raises(UsageError, match="needs an image or curves"):
         pipeline.calibrate()
