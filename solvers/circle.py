@@ -656,7 +656,9 @@ def image_circle(image, seed=0, *, iters=2000, tol=None) -> ImageCircle:
                            float("nan"), float("inf"), float("inf"), float("nan"), "none",
                            "no rim edge in the image")
     (c, R, method), ev, E, P, ok = best
-    sel = ok & ev["on"] & (np.abs(E["radius"] - ev["t"]) < tol)
+    # the supporting rim points: the ramp's foot on the circle, or (a sharp rim smoothed wider than the
+    # tolerance) its steepest point
+    sel = ok & ev["on"] & ((np.abs(E["radius"] - ev["t"]) < tol) | (np.abs(E["peak_radius"] - ev["t"]) < tol))
     if sel.sum() >= 10:
         cf, Rf, resid, s_c, s_r = _fit_points(P[sel])
         if method == "profile":

@@ -27,16 +27,17 @@ import numpy as np
 from core.errors import UsageError
 from core.geometry import (
     ARCMIN,
+    best_rotation,
     disc_grid,
     field_angle,
     great_circle_residuals,
     ray_angle,
     valley_map,
-    vanishing_directions,
 )
 from solvers import extract, registry
 from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
+from solvers.objective import family_directions
 
 DEFAULT_SOLVER = "paper+manhattan"
 
@@ -252,10 +253,35 @@ def prior_weight(diagnostics, fov_tol_deg):
 MAX_SIGMA2_PX = 2.0
 
 
-def observability(lens, diagnostics, *, n=48, fd_step=1e-6):
+def residual_correlation(lens, curves, diagnostics):
+    """How many residuals one independent measurement is worth: ``N / runs`` (at least 1).
+
+    Real line extraction errs smoothly along a curve (a bent board, a soft
+    edge), so neighbouring residuals are not independent.  The number of
+    runs of one sign along the curves counts the independent pieces; the
+    statistical uncertainty is inflated by ``N / runs`` (1 for white noise:
+    about two points a run).
+    """
+    used = diagnostics.get("curves_used")
+    cs = curves if used is None else curves.subset(used)
+    pts = np.concatenate(cs.curves)
+    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
+    d, ok = lens.unproject(pts)
+    d, idx = d[ok], idx[ok]
+    ids, idx = np.unique(idx, return_inverse=True)
+    res, _ = great_circle_residuals(d, idx, len(ids))
+    sign = np.sign(res)
+    runs = len(ids) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
+    # white noise has a run every two points: only what exceeds that is correlation
+    return max(1.0, 0.5 * len(res) / max(runs, 1))
+
+
+def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, fd_step=1e-6):
     """How well the fit determines the lens: the field of its statistical uncertainty.
 
-    The fit's parameter covariance (``x_cov``: model vector and centre) is
+    The fit's parameter covariance (``x_cov``: model vector and centre),
+    times ``inflate`` (:func:`residual_correlation`), and, when the fit took
+    the centre from the image circle, that circle's ``centre_sigma_px``, is
     propagated, by central differences of the rays, to every pixel of a grid
     over the lens's image circle inside the frame: ``sigma_arcmin`` (the RMS
     angle by which the ray of a pixel is uncertain) and ``sigma_px`` (the same
@@ -273,12 +299,17 @@ def observability(lens, diagnostics, *, n=48, fd_step=1e-6):
     cov = np.asarray(diagnostics.get("x_cov", []), float)
     lay = diagnostics.get("x_layout") or {}
     nm, nc = int(lay.get("model", 0)), int(lay.get("centre", 0))
-    out = {"rim_theta_deg": diagnostics.get("rim_theta_deg"), "statistical": True}
+    out = {"rim_theta_deg": diagnostics.get("rim_theta_deg"), "statistical": True,
+           "centre_refined": bool((diagnostics.get("x_layout") or {}).get("centre"))}
     if cov.size == 0 or nm == 0:
         return out
     cx0, cy0, R = diagnostics["circle"]
     x = np.asarray(diagnostics["x"], float)[:nm + nc]
-    C = cov[:nm + nc, :nm + nc]
+    C = float(inflate) * cov[:nm + nc, :nm + nc]
+    if not nc and centre_sigma_px > 0:  # the centre is the circle's: its uncertainty joins, in units of R
+        x = np.concatenate([x, [0.0, 0.0]])
+        C = np.block([[C, np.zeros((nm, 2))], [np.zeros((2, nm)), np.eye(2) * (centre_sigma_px / R) ** 2]])
+        nc = 2
     w, h = lens.image_size
     px = disc_grid(lens, n)
     px = px[(px[:, 0] >= 0) & (px[:, 1] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] <= h - 1)]
@@ -289,6 +320,8 @@ def observability(lens, diagnostics, *, n=48, fd_step=1e-6):
 
     def rays(xx):
         pp = (cx0 + R * xx[nm], cy0 + R * xx[nm + 1]) if nc else tuple(lens.principal_point)
+        if nc and not lay.get("centre"):
+            pp = (lens.principal_point[0] + R * xx[nm], lens.principal_point[1] + R * xx[nm + 1])
         d, ok = cls.from_vector(xx[:nm], lens.image_size, pp, R).rays(pts[:, 0], pts[:, 1])
         return d, ok
 
@@ -372,7 +405,7 @@ def structure_pairs(curves, diagnostics):
     return pairs, out
 
 
-def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
+def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
     The one degeneracy of straightness is global and curved, so no local
@@ -380,10 +413,11 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
     what can tell ``a`` from 1 is re-evaluated.  Straightness cannot (a linear
     map keeps every great circle; measured in radians it only rescales the
     noise, which is what makes a fit slide), so the chi-square along the
-    valley is the orthogonality of the fitted structure's vanishing
-    directions, ``N (asin v_a . v_b)^2 / s^2`` (``N`` points, ``s`` the fit's
-    residual, rad), plus a prior ``(theta_deg, sigma_deg)`` on the field angle
-    at the circle.  The admissible interval is where it rises by at most
+    valley is the orthogonality of the fitted structure's pairs of free
+    vanishing directions, ``(asin v_a . v_b)^2 / (s_a^2 + s_b^2)`` with their
+    standard errors (:func:`solvers.objective.family_directions`), divided by
+    ``inflate`` (correlated residuals), plus a prior ``(theta_deg, sigma_deg)``
+    on the field angle at the circle.  The admissible interval is where it rises by at most
     :data:`VALLEY_CHI2` (2 sigma), its ends found by bisection.
 
     Returns
@@ -404,8 +438,6 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
     d, idx = d[ok], idx[ok]
     ids, idx = np.unique(idx, return_inverse=True)
     n_c = len(ids)
-    sigma = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-9)
-    N = len(d)
     pairs, fams = structure_pairs(cs, diagnostics)
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
@@ -413,11 +445,12 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
     def chi2(a):
         c = 0.0
         if pairs:
-            _, poles = great_circle_residuals(valley_map(d, a), idx, n_c)
             labels = sorted({f for p in pairs for f in p})
-            vd = dict(zip(labels, vanishing_directions(poles, fams, labels)))
-            dots = np.array([vd[f] @ vd[g] for f, g in pairs])
-            c += N * float(np.sum(np.arcsin(np.clip(dots, -1, 1)) ** 2)) / sigma ** 2
+            v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)
+            k = {f: i for i, f in enumerate(labels)}
+            dots = np.array([v[k[f]] @ v[k[g]] for f, g in pairs])
+            var = np.array([sig[k[f]] ** 2 + sig[k[g]] ** 2 for f, g in pairs])
+            c += float(np.sum(np.arcsin(np.clip(dots, -1, 1)) ** 2 / np.maximum(var, 1e-30))) / float(inflate)
         if prior is not None and rim is not None:
             t = math.atan2(a * math.sin(math.radians(rim)), math.cos(math.radians(rim)))
             c += ((math.degrees(t) - prior[0]) / prior[1]) ** 2
@@ -456,19 +489,81 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A):
             "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
 
 
+#: the second opinion of a structure solver: another family, one that fits the centre
+ALTERNATIVE = {"paper_poly": "kannala_brandt+manhattan"}
+ALTERNATIVE_DEFAULT = "paper+manhattan"
+
+
+def lens_disagreement(a, b, n=48):
+    """Mean pixel distance between two lenses over ``a``'s image circle inside the frame, after the best
+    rotation between their rays (the frame of an intrinsic calibration is free about the centre)."""
+    w, h = a.image_size
+    g = disc_grid(a, n)
+    g = g[(g[:, 0] >= 0) & (g[:, 1] >= 0) & (g[:, 0] <= w - 1) & (g[:, 1] <= h - 1)]
+    ra, oka = a.unproject(g)
+    rb, okb = b.unproject(g)
+    ok = oka & okb
+    if np.count_nonzero(ok) < 3:
+        return float("inf")
+    Q = best_rotation(rb[ok], ra[ok])          # Q rb ~ ra
+    q, okq = b.project(ra[ok] @ Q)            # b's pixel of a's ray, in b's frame
+    return float(np.mean(np.hypot(*(q[okq] - g[ok][okq]).T))) if np.any(okq) else float("inf")
+
+
+def second_opinion(solver, fitted, res, nominal, max_points_per_curve, inflate):
+    """Fit the same curves with another lens family; when it fits them as well (sum of squares within
+    ``4 + 2 |p_a - p_b|`` chi-square, residuals ``inflate``-correlated) the two lenses' difference is a
+    model uncertainty the statistics do not contain.  Returns a dict (empty when not applicable)."""
+    fam = registry.family_of(solver)
+    alt = ALTERNATIVE.get(fam, ALTERNATIVE_DEFAULT)
+    if "manhattan" not in solver or alt == solver:
+        return {}
+    try:
+        other = _solve(alt, fitted, nominal, max_points_per_curve)
+    except UsageError as e:
+        return {"alternative": alt, "alternative_error": str(e)}
+    if other.lens is None:
+        return {"alternative": alt, "alternative_error": other.diagnostics.get("reason", "no lens")}
+    d0, d1 = res.diagnostics, other.diagnostics
+    s = max(float(d0.get("residual_rms_arcmin") or 0.0), 1e-9)
+    n = int(d0.get("n_points") or 1)
+    chi2 = n * (float(d1.get("residual_rms_arcmin") or 0.0) ** 2 - s ** 2) / (s ** 2 * max(float(inflate), 1.0))
+    dp = abs(len(d1.get("x", [])) - len(d0.get("x", [])))
+    return {"alternative": alt, "alternative_residual_arcmin": d1.get("residual_rms_arcmin"),
+            "alternative_chi2": float(chi2), "alternative_credible": bool(chi2 <= 4 + 2 * dp),
+            "alternative_px": lens_disagreement(res.lens, other.lens)}
+
+
 def judge(obs, circle_method, circle_measurement, prior):
     """The flags of a result: one line each, with what would settle it."""
     flags = []
-    s2 = max(2.0 * float(obs.get("sigma_px_mean", 0.0) or 0.0), float(obs.get("valley_px_2sigma", 0.0) or 0.0))
+    # the 2-sigma uncertainty of the lens, disc mean (px): statistics (inflated for correlated residuals,
+    # with the circle's centre), the valley, and the spread of two credible lens families (each one
+    # estimate: 2 sigma of either is sqrt 2 times their difference), added in quadrature
+    stat = 2.0 * float(obs.get("sigma_px_mean", 0.0) or 0.0)
+    valley = float(obs.get("valley_px_2sigma", 0.0) or 0.0)
+    model = math.sqrt(2.0) * float(obs.get("alternative_px", 0.0) or 0.0) if obs.get("alternative_credible") else 0.0
+    s2 = math.sqrt(stat ** 2 + valley ** 2 + model ** 2)
+    obs["uncertainty_px_2sigma"] = s2
     if not np.isfinite(s2) or s2 > MAX_SIGMA2_PX:
         cue = ("another photo of the same camera, or a target tilted against the optical axis"
                if prior is not None else
                "the lens's nominal field of view (--fov DEG), another photo of the same camera, or a target "
                "tilted against the optical axis")
         a_lo, a_hi = obs.get("a_range", (float("nan"), float("nan")))
-        flags.append(f"the lines do not determine the lens: 2-sigma uncertainty {s2:.3g} px (disc mean; the "
-                     f"valley scale a in [{a_lo:.3g}, {a_hi:.3g}]{' or wider' if obs.get('a_range_open') else ''}, "
-                     f"rim field angle {obs.get('rim_theta_deg', float('nan')):.2f} deg); would settle it: {cue}")
+        sc = float(obs.get("circle_centre_sigma_px", 0.0) or 0.0)
+        if sc > 0 and not obs.get("centre_refined"):
+            cue += ", or a solver that fits the centre (the principal point is the image circle's, +- %.2g px)" % sc
+        alt = f"; {obs['alternative']} differs by {obs['alternative_px']:.3g} px" if model else ""
+        flags.append(f"the lines do not determine the lens: 2-sigma uncertainty {s2:.3g} px (disc mean: "
+                     f"statistical {stat:.3g} px, residuals {float(obs.get('residual_correlation', 1.0)):.3g}x "
+                     f"correlated; the valley {valley:.3g} px, a in [{a_lo:.3g}, {a_hi:.3g}]"
+                     f"{' or wider' if obs.get('a_range_open') else ''}{alt}; rim field angle "
+                     f"{obs.get('rim_theta_deg', float('nan')):.2f} deg); would settle it: {cue}")
+    if circle_method == "full-frame" and not obs.get("centre_refined"):
+        flags.append("full-frame image: the principal point is taken at the frame centre, not measured; would "
+                     "settle it: a solver that fits the centre (e.g. --solver kannala_brandt+manhattan) or "
+                     "--circle CX,CY,R")
     if circle_method == "full-frame":
         why = (circle_measurement or {}).get("reason") or "no rim in the image"
         if prior is None:
@@ -641,9 +736,13 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     obs = {}
     if observe:
         t0 = time.perf_counter()
-        obs = observability(res.lens, res.diagnostics)
+        F = residual_correlation(res.lens, fitted, res.diagnostics)
+        sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0
+        obs = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=sc)
+        obs.update(residual_correlation=F, circle_centre_sigma_px=sc)
         prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
-        obs.update(valley_probe(res.lens, fitted, res.diagnostics, prior))
+        obs.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F))
+        obs.update(second_opinion(solver, fitted, res, nominal, max_points_per_curve, F))
         if fov_deg is not None:
             obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
         flags += judge(obs, method, measured, fov_deg)

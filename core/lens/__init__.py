@@ -18,14 +18,14 @@ below, in this order, fill ``MODELS``.
 from __future__ import annotations
 
 from core.lens.base import LensModel, LensSpecError, NumpyOps, Param, RadialLens
-from core.lens.registry import MODELS, get_model, model_names, register, unregister
 from core.lens.classical import Equidistant, Equisolid, Orthographic, Stereographic  # noqa: I001 (registration order)
-from core.lens.kannala_brandt import KannalaBrandt
-from core.lens.paper import PaperPoly, c5_from
-from core.lens.ucm import DoubleSphere, UnifiedCamera
-from core.lens.ocamcalib import OCamCalib
 from core.lens.io import from_dict, load, load_ocamcalib, load_opencv_fisheye, save, save_opencv_fisheye
+from core.lens.kannala_brandt import KannalaBrandt
+from core.lens.ocamcalib import OCamCalib
+from core.lens.paper import PaperPoly, c5_from
 from core.lens.presets import preset, preset_names
+from core.lens.registry import MODELS, get_model, model_names, register, unregister
+from core.lens.ucm import DoubleSphere, UnifiedCamera
 
 __all__ = [
     "LensModel", "RadialLens", "LensSpecError", "NumpyOps", "Param", "MODELS", "get_model", "model_names",

@@ -29,8 +29,8 @@ from core.lens.base import (
     horner,
     invert_monotonic,
     monotonic_grid,
-    poly_derivative,
     polar_jacobian,
+    poly_derivative,
 )
 from core.lens.registry import register
 

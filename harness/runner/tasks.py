@@ -170,8 +170,9 @@ def recover(cfg, solver, noise_px, lines="oracle", seed=0):
         curves = oracle.from_truth(r["truth.json"], sigma_px=noise_px, outlier_frac=cfg.get("outliers", 0.0), seed=seed)
     else:
         image = load_image(r["image.png"])
+    # the truth is known here: the accuracy is measured, not estimated (observe=False)
     cal = pipeline.calibrate(image, curves=curves, solver=solver, circle=None, holdout=cfg.get("holdout", 0.2),
-                             seed=seed)
+                             observe=False, seed=seed)
     return cal.lens, cal.diagnostics, cal.fitted, cal.held, cal.curves
 
 
