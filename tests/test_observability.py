@@ -6,7 +6,7 @@ import pytest
 
 from core import lens
 from metrics.accuracy import angular_error
-from solvers import pipeline
+from solvers import observability, pipeline
 from solvers.circle import image_circle
 from solvers.curves import CurveSet
 from solvers.oracle import from_truth, synthetic_room
@@ -41,7 +41,7 @@ def test_a_room_seen_along_its_axes_is_flagged_with_what_would_settle_it():
 
 
 def test_the_prior_weight_is_a_gaussian_of_the_stated_tolerance():
-    w = pipeline.prior_weight({"residual_rms_arcmin": 60.0 * 180 / np.pi * 1e-3, "n_points": 400}, 1.0)
+    w = observability.prior_weight({"residual_rms_arcmin": 60.0 * 180 / np.pi * 1e-3, "n_points": 400}, 1.0)
     # s = 1e-3 rad, sigma_p = 1 deg, N = 400: s / (sigma_p sqrt N)
     assert w == pytest.approx(1e-3 / (np.radians(1.0) * 20.0), rel=1e-9)
 
