@@ -44,6 +44,25 @@ def prior_weight(diagnostics, fov_tol_deg):
 #: user can take as "usable" (the issue's bar for a real photo)
 MAX_SIGMA2_PX = 2.0
 
+def _curve_rays(lens, curves, diagnostics):
+    """The curves the fit used (``curves_used``), the rays of their points by ``lens`` and each ray's
+    curve index (0..n-1 over the curves with a valid ray): ``(curves, rays, idx, curve ids)``."""
+    used = diagnostics.get("curves_used")
+    cs = curves if used is None else curves.subset(np.asarray(used, int))
+    pts = np.concatenate(cs.curves)
+    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
+    d, ok = lens.unproject(pts)
+    ids, idx = np.unique(idx[ok], return_inverse=True)
+    return cs, d[ok], idx, ids
+
+
+def _frame_grid(lens, n):
+    """:func:`core.geometry.disc_grid` pixels of ``lens`` whose centres lie inside the frame."""
+    w, h = lens.image_size
+    g = disc_grid(lens, n)
+    return g[(g[:, 0] >= 0) & (g[:, 1] >= 0) & (g[:, 0] <= w - 1) & (g[:, 1] <= h - 1)]
+
+
 def residual_correlation(lens, curves, diagnostics):
     """How many residuals one independent measurement is worth: ``N / runs`` (at least 1).
 
@@ -53,13 +72,7 @@ def residual_correlation(lens, curves, diagnostics):
     statistical uncertainty is inflated by ``N / runs`` (1 for white noise:
     about two points a run).
     """
-    used = diagnostics.get("curves_used")
-    cs = curves if used is None else curves.subset(used)
-    pts = np.concatenate(cs.curves)
-    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
-    d, ok = lens.unproject(pts)
-    d, idx = d[ok], idx[ok]
-    ids, idx = np.unique(idx, return_inverse=True)
+    _, d, idx, ids = _curve_rays(lens, curves, diagnostics)
     res, _ = great_circle_residuals(d, idx, len(ids))
     sign = np.sign(res)
     runs = len(ids) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
@@ -100,9 +113,7 @@ def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, 
         x = np.concatenate([x, [0.0, 0.0]])
         C = np.block([[C, np.zeros((nm, 2))], [np.zeros((2, nm)), np.eye(2) * (centre_sigma_px / R) ** 2]])
         nc = 2
-    w, h = lens.image_size
-    px = disc_grid(lens, n)
-    px = px[(px[:, 0] >= 0) & (px[:, 1] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] <= h - 1)]
+    px = _frame_grid(lens, n)
     ang = np.linspace(0, 2 * np.pi, 32, endpoint=False)
     rim = np.stack([cx0 + R * np.cos(ang), cy0 + R * np.sin(ang)], 1)
     pts = np.concatenate([px, rim])
@@ -216,14 +227,7 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         angular displacement of the rays inside the image circle and the
         frame at the interval's farther end).
     """
-    used = diagnostics.get("curves_used")
-    keep = np.arange(len(curves)) if used is None else np.asarray(used, int)
-    cs = curves.subset(keep)
-    pts = np.concatenate(cs.curves)
-    idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
-    d, ok = lens.unproject(pts)
-    d, idx = d[ok], idx[ok]
-    ids, idx = np.unique(idx, return_inverse=True)
+    cs, d, idx, ids = _curve_rays(lens, curves, diagnostics)
     n_c = len(ids)
     pairs, fams = structure_pairs(cs, diagnostics)
     fams = fams[ids]
@@ -261,9 +265,7 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
 
     a_lo, open_lo = end(-1)
     a_hi, open_hi = end(+1)
-    g = disc_grid(lens, 48)
-    w, h = lens.image_size
-    g = g[(g[:, 0] >= 0) & (g[:, 1] >= 0) & (g[:, 0] <= w - 1) & (g[:, 1] <= h - 1)]
+    g = _frame_grid(lens, 48)
     r, rok = lens.unproject(g)
     g, r = g[rok], r[rok]
     worst_px, worst_am = 0.0, 0.0
@@ -283,9 +285,7 @@ ALTERNATIVE_DEFAULT = "paper+manhattan"
 def lens_disagreement(a, b, n=48):
     """Mean pixel distance between two lenses over ``a``'s image circle inside the frame, after the best
     rotation between their rays (the frame of an intrinsic calibration is free about the centre)."""
-    w, h = a.image_size
-    g = disc_grid(a, n)
-    g = g[(g[:, 0] >= 0) & (g[:, 1] >= 0) & (g[:, 0] <= w - 1) & (g[:, 1] <= h - 1)]
+    g = _frame_grid(a, n)
     ra, oka = a.unproject(g)
     rb, okb = b.unproject(g)
     ok = oka & okb

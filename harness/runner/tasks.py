@@ -37,7 +37,6 @@ import traceback
 import numpy as np
 
 from core import lens
-from core import lens as _lens
 from core.errors import USER_ERRORS
 from harness.runner.store import config_hash
 from harness.runner.sweep import SweepCase, sweep_step
@@ -312,7 +311,7 @@ def task_correction(cfg):
         spec = _json_cache("recovered", key, produce)
         if "error" in spec:
             raise RuntimeError(spec["error"])
-        recovered[src] = _lens.from_dict(spec)
+        recovered[src] = lens.from_dict(spec)
     case = SweepCase(name=f"{cfg['scene']}/{cfg['lens']}", lens=truth, image=image, reference=reference,
                      sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
                      view_kwargs={"fov_deg": cfg["view_fov"]})
