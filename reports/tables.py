@@ -92,7 +92,7 @@ def best_per_scale(rows, ratios=("mosaic_ratio", "flicker_ratio"), goal=1.1):
 
 #: the columns of :func:`real_rows` besides the registry's ``TABLES["real"]`` metrics
 REAL_KEYS = ("camera", "photo", "solver", "status")
-REAL_EXTRA = ("n_curves", "n_families", "residual_rms_arcmin")
+REAL_EXTRA = ("chosen_solver", "n_curves", "n_families", "residual_rms_arcmin")
 
 
 def real_status(rec) -> str:

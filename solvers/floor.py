@@ -29,22 +29,43 @@ def best_member(true_lens, family, n=64, refine_centre=True):
     n : int
         Grid across the diameter used for the fit.
     """
-    cls = family_class(family)
     cx, cy, R = true_lens.image_circle()
     px = disc_grid(true_lens, n)
     a, ok = true_lens.unproject(px)
-    px, a = px[ok], a[ok]
+    cls = family_class(family)
     x0 = start_vector(cls, true_lens.image_size, (cx, cy, R), true_lens.theta_max)
+    m, sol, nm = fit_member(px[ok], a[ok], family, true_lens.image_size, (cx, cy, R), x0, refine_centre)
+    ru = cx + R * np.cos(np.linspace(0, 2 * np.pi, 360, endpoint=False))
+    rv = cy + R * np.sin(np.linspace(0, 2 * np.pi, 360, endpoint=False))
+    rr, rok = m.rays(ru, rv)
+    tmax = float(np.max(field_angle(rr[rok]))) if np.any(rok) else true_lens.theta_max
+    est, reason = build_lens(family, true_lens.image_size, m.principal_point, cls.params_from_vector(sol.x[:nm], R),
+                             tmax)
+    return est, reason
+
+
+def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True, max_nfev=2000, tol=1e-14):
+    """The member of ``family`` whose rays at ``pixels`` are nearest to ``rays`` (least squares on the
+    chordal distance, the angle to first order), started at the vector ``x0`` (``to_vector(R)``).
+
+    Returns ``(model, scipy solution, number of model parameters)``; the model is unvalidated
+    (``from_vector(check=False)``); its centre is free unless ``refine_centre=False``.
+    """
+    cls = family_class(family)
+    cx, cy, R = circle
+    x0 = np.asarray(x0, float)
     nm = len(x0)
     x0 = np.concatenate([x0, np.zeros(2 if refine_centre else 0)])
+    px = np.asarray(pixels, float)
+    a = np.asarray(rays, float)
 
     def model_of(x):
         pp = (cx + R * x[nm], cy + R * x[nm + 1]) if refine_centre else (cx, cy)
-        return cls.from_vector(x[:nm], true_lens.image_size, pp, R)
+        return cls.from_vector(x[:nm], image_size, pp, R)
 
     def fun(x):
         b, _ = model_of(x).rays(px[:, 0], px[:, 1])
-        return (b - a).ravel()  # chordal distance = angle to first order
+        return np.nan_to_num(b - a, nan=2.0).ravel()
 
     bounds = vector_bounds(cls, nm)
     if bounds is None:
@@ -53,13 +74,6 @@ def best_member(true_lens, family, n=64, refine_centre=True):
         k = len(x0) - nm
         bounds = (np.concatenate([bounds[0], [-np.inf] * k]), np.concatenate([bounds[1], [np.inf] * k]))
         x0 = np.clip(x0, bounds[0] + np.where(np.isfinite(bounds[0]), 1e-9, 0), bounds[1])
-    sol = least_squares(fun, x0, method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
-                        bounds=bounds, max_nfev=2000)
-    m = model_of(sol.x)
-    ru = cx + R * np.cos(np.linspace(0, 2 * np.pi, 360, endpoint=False))
-    rv = cy + R * np.sin(np.linspace(0, 2 * np.pi, 360, endpoint=False))
-    rr, rok = m.rays(ru, rv)
-    tmax = float(np.max(field_angle(rr[rok]))) if np.any(rok) else true_lens.theta_max
-    est, reason = build_lens(family, true_lens.image_size, m.principal_point, cls.params_from_vector(sol.x[:nm], R),
-                             tmax)
-    return est, reason
+    sol = least_squares(fun, x0, method="trf", x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
+                        bounds=bounds, max_nfev=max_nfev)
+    return model_of(sol.x), sol, nm

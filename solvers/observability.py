@@ -24,7 +24,7 @@ import numpy as np
 
 from core.errors import UsageError
 from core.geometry import ARCMIN, best_rotation, disc_grid, field_angle, great_circle_residuals, ray_angle, valley_map
-from solvers import registry
+from solvers.floor import fit_member
 from solvers.objective import family_directions
 
 
@@ -166,6 +166,9 @@ VALLEY_CHI2 = 4.0
 
 VALLEY_A = np.geomspace(0.5, 2.0, 49)
 
+#: curve points (evenly chosen) on which :func:`family_miss` fits the family along the valley
+VALLEY_FAMILY_POINTS = 1500
+
 def structure_pairs(curves, diagnostics):
     """The orthogonal family pairs a fit used, as labels of ``curves``: ``(pairs, family label per curve)``.
 
@@ -203,7 +206,8 @@ def structure_pairs(curves, diagnostics):
             pairs.append((code[a], code[b]))
     return pairs, out
 
-def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0):
+def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0, family=None,
+                 max_points=VALLEY_FAMILY_POINTS):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
     The one degeneracy of straightness is global and curved, so no local
@@ -215,7 +219,11 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     vanishing directions, ``(asin v_a . v_b)^2 / (s_a^2 + s_b^2)`` with their
     standard errors (:func:`solvers.objective.family_directions`), divided by
     ``inflate`` (correlated residuals), plus a prior ``(theta_deg, sigma_deg)``
-    on the field angle at the circle.  The admissible interval is where it rises by at most
+    on the field angle at the circle.  That holds for a family flexible
+    enough to follow the valley; given ``family`` (the fit's zoo family), the
+    valley is also charged what that family cannot follow
+    (:func:`family_miss`): a one-parameter lens cannot bend along it, so for
+    it straightness does close the valley.  The admissible interval is where it rises by at most
     :data:`VALLEY_CHI2` (2 sigma), its ends found by bisection.
 
     Returns
@@ -232,9 +240,10 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     pairs, fams = structure_pairs(cs, diagnostics)
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
+    miss = None if family is None else family_miss(lens, family, curves, diagnostics, max_points)
 
     def chi2(a):
-        c = 0.0
+        c = 0.0 if miss is None else miss(a)
         if pairs:
             labels = sorted({f for p in pairs for f in p})
             v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)
@@ -277,6 +286,66 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
             "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
 
+def family_miss(lens, family, curves, diagnostics, max_points=VALLEY_FAMILY_POINTS):
+    """What the lines charge ``family`` for moving along the valley to ``a``: a function ``a -> chi2``.
+
+    The rays of the fitted curves' points are mapped by
+    :func:`core.geometry.valley_map`; the member of ``family`` nearest to the
+    mapped rays at those pixels (:func:`solvers.floor.fit_member`, started at
+    the fit, centre free) misses them by ``delta`` (RMS angle).  Had the lens
+    been the mapped one, that family could only reach it to within
+    ``delta``.  A miss is smooth, like the extraction's own systematic errors
+    that make up the fit's residual RMS ``s``, so it is told apart only when
+    it is larger than ``s`` itself, not ``s / sqrt(N)``: the charge is
+    ``VALLEY_CHI2 (delta / s)^2``, the 2-sigma bound exactly where the miss
+    reaches the residual.  A free polynomial follows the valley far within
+    ``s`` and its valley stays open; a one-parameter lens misses at once
+    (on the axis-aligned room: ``a = 1.01`` costs the equisolid family 8
+    arcmin against a 0.5 arcmin residual, the nine-parameter polynomial 0.03).
+    The miss is counted above what the same fit gives at ``a = 1``; a fit
+    that cannot reproduce the lens (or leaves a tenth of the rays invalid)
+    charges nothing, so a failure can only leave the valley open.
+    """
+    cs = curves
+    used = diagnostics.get("curves_used")
+    if used is not None:
+        cs = curves.subset(np.asarray(used, int))
+    pts = np.concatenate(cs.curves)
+    d, ok = lens.unproject(pts)
+    pts, d = pts[ok], d[ok]
+    if len(pts) > max_points:
+        pick = np.linspace(0, len(pts) - 1, max_points).round().astype(int)
+        pts, d = pts[pick], d[pick]
+    nm = int((diagnostics.get("x_layout") or {}).get("model", 0))
+    x0 = np.asarray(diagnostics.get("x", []), float)[:nm]
+    R = float(diagnostics["circle"][2])
+    pp = tuple(float(v) for v in lens.principal_point)
+    s = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-12)
+    def miss2(a):
+        target = valley_map(d, a)
+        m, _, _ = fit_member(pts, target, family, lens.image_size, (*pp, R), x0, True, max_nfev=100, tol=1e-10)
+        b, bok = m.rays(pts[:, 0], pts[:, 1])
+        bok &= np.all(np.isfinite(b), axis=1)
+        if np.count_nonzero(bok) < 0.9 * len(pts):
+            return float("nan")
+        return float(np.mean(ray_angle(b[bok], target[bok]) ** 2))
+
+    # the same procedure at a = 1 must give the fit back; where it cannot (a lens at the edge of its
+    # family's domain), nothing is charged: the valley is then as open as the structure leaves it
+    base = miss2(1.0) if nm else float("nan")
+    usable = math.isfinite(base) and base <= s * s
+    cache = {}
+
+    def chi2(a):
+        if not usable:
+            return 0.0
+        if a not in cache:
+            m2 = miss2(a)
+            cache[a] = VALLEY_CHI2 * max(m2 - base, 0.0) / (s * s) if math.isfinite(m2) else 0.0
+        return cache[a]
+
+    return chi2
+
 #: the second opinion of a structure solver: another family, one that fits the centre
 ALTERNATIVE = {"paper_poly": "kannala_brandt+manhattan"}
 
@@ -303,7 +372,7 @@ def second_opinion(solver, res, inflate, refit):
     ``refit(solver_name)`` fits the curves of ``res`` with another registered
     solver (the caller's options).  Returns a dict (empty when not applicable).
     """
-    fam = registry.family_of(solver)
+    fam = res.diagnostics.get("family")
     alt = ALTERNATIVE.get(fam, ALTERNATIVE_DEFAULT)
     if "manhattan" not in solver or alt == solver:
         return {}

@@ -28,9 +28,24 @@ from core.errors import UsageError
 from solvers import extract, registry
 from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
-from solvers.observability import judge, observability, prior_weight, residual_correlation, second_opinion, valley_probe
+from solvers.observability import (
+    judge,
+    lens_disagreement,
+    observability,
+    prior_weight,
+    residual_correlation,
+    second_opinion,
+    valley_probe,
+)
+from solvers.selection import CANDIDATES, choose
 
 DEFAULT_SOLVER = "paper+manhattan"
+
+#: the solver that chooses the lens family by the data (:mod:`solvers.selection`)
+AUTO = "auto"
+
+#: the solver of ``python -m harness calibrate PHOTO`` with nothing else given
+COMMAND_SOLVER = AUTO
 
 #: the options of ``python -m harness calibrate PHOTO`` with nothing else given; a ``[real]`` suite
 #: task calibrates with exactly these
@@ -217,8 +232,9 @@ def _centre(curves, circ):
     return (0.5 * (w - 1), 0.5 * (h - 1))
 
 
-def _solve(solver, curves, nominal_fov_deg, max_points_per_curve, prior=None):
+def _solve(solver, curves, nominal_fov_deg, max_points_per_curve, prior=None, **extra):
     opts = {} if nominal_fov_deg is None else {"nominal_fov_deg": float(nominal_fov_deg)}
+    opts.update(extra)
     if max_points_per_curve and max_points_per_curve > 0:
         opts["max_points_per_curve"] = int(max_points_per_curve)
     if prior is not None:
@@ -278,7 +294,11 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         unless ``circle`` names another.
     solver : str
         A line solver of :data:`solvers.registry.SOLVERS` (default the
-        well-posed ``paper+manhattan``; ``paper`` is the paper's own).
+        well-posed ``paper+manhattan``; ``paper`` is the paper's own), or
+        ``'auto'``: every family of :data:`solvers.selection.CANDIDATES`
+        fitted and measured, the family chosen by the data
+        (:func:`solvers.selection.choose`; the table in
+        ``diagnostics['selection']``).
     circle : 'auto', 'tangent', (cx, cy, R), 'CX,CY,R' or None
         The image circle: measured (:func:`solvers.circle.image_circle`; a
         circle the evidence does not support makes the image full-frame), the
@@ -360,20 +380,82 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         circ, method = tuple(curves.circle), "truth"
     t["lines_s"] = time.perf_counter() - t0
 
-    def fit(cs):
+    def fit(cs, name=solver, **extra):
         fitted, held = split_holdout(cs, holdout, seed)
         if check:
-            check_degenerate(fitted, solver, _centre(cs, circ))
-        res = _solve(solver, fitted, nominal, max_points_per_curve)
-        check_fit(res, solver, nominal)
+            check_degenerate(fitted, name, _centre(cs, circ))
+        res = _solve(name, fitted, nominal, max_points_per_curve, **extra)
+        check_fit(res, name, nominal)
         if fov_deg is not None:
-            res = _solve(solver, fitted, nominal, max_points_per_curve,
-                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)))
-            check_fit(res, solver, nominal)
+            res = _solve(name, fitted, nominal, max_points_per_curve,
+                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)), **extra)
+            check_fit(res, name, nominal)
         return res, fitted, held
 
+    sc = 0.0
+    if method != "full-frame":
+        sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0)
+    prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
+
+    def measure(res, fitted, family=None):
+        """The uncertainty of one fit: correlation, statistics, the valley (as ``family`` can follow it)."""
+        F = residual_correlation(res.lens, fitted, res.diagnostics)
+        o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=sc)
+        o.update(residual_correlation=F, circle_centre_sigma_px=sc)
+        o.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F, family=family))
+        if family is not None:  # the structure's own view of the valley, whatever the family and the prior
+            o["structure_valley_open"] = bool(valley_probe(res.lens, fitted, res.diagnostics, None,
+                                                           inflate=F)["a_range_open"])
+        return o
+
+    def select(cs):
+        """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
+        rows, fits, errors = [], [], []
+        # one centre for every family: the circle's where it was measured (its uncertainty joins each
+        # family's), so that the criterion compares shapes and not a shape against a shifted centre
+        centre_free = method == "full-frame" or circ is None
+        for name in CANDIDATES:
+            try:
+                res, fitted, held = fit(cs, name, refine_centre=centre_free)
+            except UsageError as e:
+                rows.append({"solver": name, "error": str(e)})
+                fits.append(None)
+                errors.append(e)
+                continue
+            d = res.diagnostics
+            o = measure(res, fitted, d.get("family"))
+            lay = d.get("x_layout") or {}
+            rows.append({"solver": name, "family": d.get("family"), "k": int(lay.get("model", 0)) + int(lay.get("centre", 0)),
+                         "n_points": int(d.get("n_points") or 0), "rms_px": d.get("residual_rms_px"),
+                         "residual_rms_arcmin": d.get("residual_rms_arcmin"), "inflate": o["residual_correlation"],
+                         "stat_px_2sigma": 2.0 * float(o.get("sigma_px_mean", 0.0) or 0.0),
+                         "valley_px_2sigma": float(o.get("valley_px_2sigma", 0.0) or 0.0),
+                         "valley_open": bool(o.get("a_range_open")),
+                         "structure_open": bool(o.get("structure_valley_open")),
+                         "rim_theta_deg": d.get("rim_theta_deg")})
+            fits.append((res, fitted, held, o))
+        pick = choose(rows)
+        if pick["chosen"] is None:
+            raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
+        res, fitted, held, o = fits[pick["chosen"]]
+        table = pick["table"]
+        sel = {"candidates": table, "chosen": table[pick["chosen"]]["solver"],
+               "best": table[pick["best"]]["solver"], "assumed": pick["assumed"],
+               "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"]}
+        alt = None if pick["alternative"] is None else fits[pick["alternative"]][0]
+        best_res = fits[pick["best"]][0]
+        res.diagnostics["selection"] = sel
+        res.diagnostics["solver"] = AUTO
+        res.diagnostics["chosen_solver"] = sel["chosen"]
+        return res, fitted, held, (o, sel, alt, best_res)
+
+    def run(cs):
+        if solver == AUTO:
+            return select(cs)
+        return (*fit(cs), None)
+
     t0 = time.perf_counter()
-    res, fitted, held = fit(curves)
+    res, fitted, held, auto = run(curves)
     t["solve_s"] = time.perf_counter() - t0
     first = None
     if refine and extracted:
@@ -385,18 +467,31 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
             curves = CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]),
                                                                res.lens, seed=seed)
                                       for g in range(curves.n_groups)])
-        res, fitted, held = fit(curves)
+        res, fitted, held, auto = run(curves)
         t["refine_s"] = time.perf_counter() - t0
     obs = {}
     if observe:
         t0 = time.perf_counter()
-        F = residual_correlation(res.lens, fitted, res.diagnostics)
-        sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0
-        obs = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=sc)
-        obs.update(residual_correlation=F, circle_centre_sigma_px=sc)
-        prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
-        obs.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F))
-        obs.update(second_opinion(solver, res, F, lambda alt: _solve(alt, fitted, nominal, max_points_per_curve)))
+        if auto is None:
+            obs = measure(res, fitted)
+            obs.update(second_opinion(solver, res, obs["residual_correlation"],
+                                      lambda alt: _solve(alt, fitted, nominal, max_points_per_curve)))
+        else:
+            obs, sel, alt = dict(auto[0]), auto[1], auto[2]
+            obs["conditional_on_family"] = sel["chosen"] if sel["assumed"] else None
+            if alt is not None and not (sel["assumed"] and sel["alternative"] == sel["best"]):
+                obs.update(alternative=sel["alternative"], alternative_credible=True,
+                           alternative_residual_arcmin=alt.diagnostics.get("residual_rms_arcmin"),
+                           alternative_px=lens_disagreement(res.lens, alt.lens))
+            if sel["assumed"]:
+                best = next(r for r in sel["candidates"] if r["solver"] == sel["best"])
+                far = lens_disagreement(res.lens, auto[3].lens) if auto[3] is not None else float("nan")
+                flags.append(f"the best-fitting family ({sel['best']}) does not determine the lens (2-sigma "
+                             f"{best['uncertainty_px_2sigma']:.3g} px): this lens assumes the {sel['chosen']} "
+                             f"family, which fits the lines worse (chi2 {next(r for r in sel['candidates'] if r['chosen'])['chi2']:.3g}) "
+                             f"and differs from it by {far:.3g} px; "
+                             f"would settle it: another photo of the same camera, a target tilted against the "
+                             f"optical axis, or the field of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
         if fov_deg is not None:
             obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
         flags += judge(obs, method, measured, fov_deg)

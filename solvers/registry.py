@@ -19,6 +19,8 @@ Line-based solvers (input: a :class:`~solvers.curves.CurveSet`):
 * ``paper+manhattan`` — the well-posed extension: plus orthogonal vanishing
   directions of three line families.
 * ``paper+manhattan+fov`` — both.
+* ``auto`` — the family chosen by the data (:mod:`solvers.selection`);
+  only through :func:`solvers.pipeline.calibrate`.
 * ``<baseline>`` and ``<baseline>+manhattan`` for every zoo model that
   declares a ``baseline`` line (equidistant, equisolid, stereographic,
   orthographic, kannala_brandt, ucm, double_sphere: parameters + centre,
@@ -65,7 +67,7 @@ class Entry:
 
     name: str
     description: str
-    input: str  # "curves" or "checkerboard views"
+    input: str  # "curves", "checkerboard views" or "pipeline" (auto)
     fn: Callable
     family: str
 
@@ -118,6 +120,14 @@ for _m, _d in baseline_models().items():
     _add(_m, f"{_d}, great-circle objective", _baseline(_m, False), _m)
     _add(f"{_m}+manhattan", f"{_d}, great-circle objective + orthogonal vanishing directions",
          _baseline(_m, True), _m)
+def _auto(curves=None, **opt):
+    raise UsageError("solver auto chooses among the line solvers by the data: run it through "
+                     "solvers.pipeline.calibrate(..., solver='auto') or python -m harness calibrate")
+
+
+_add("auto", "the lens family chosen by the data: every family of solvers.selection.CANDIDATES fitted with the "
+             "structure constraints, the lowest information criterion that the lines determine "
+             "(solvers.pipeline.calibrate only)", _auto, "auto", "pipeline")
 _add("opencv_checker", "target-based: cv2.fisheye.calibrate (Kannala-Brandt) on checkerboard views "
                        "(views=[(obj, img)] + image_size, or images=[...])", _opencv, "kannala_brandt",
      "checkerboard views")

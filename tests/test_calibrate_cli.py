@@ -52,7 +52,9 @@ def test_calibrate_synthetic_room(room_png, tmp_path, capsys):
         assert (out / f).is_file()
     est = lens.load(str(out / "model.json"))
     d = json.loads((out / "diagnostics.json").read_text())
-    assert d["solver"] == "paper+manhattan" and d["circle"]["method"] == "auto (full)"
+    assert d["solver"] == "auto" and d["circle"]["method"] == "auto (full)"
+    sel = d["fit"]["selection"]
+    assert sel["chosen"] == d["fit"]["chosen_solver"] and len(sel["candidates"]) == 6
     assert d["circle"]["measurement"]["confident"] and d["status"] == "ok" and not d["flags"]
     assert d["lines"]["n_curves"] >= 30                         # measured 59
     e = angular_error(m, est)

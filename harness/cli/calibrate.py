@@ -36,7 +36,7 @@ from solvers.curves import CurveSet
 from solvers.extract import draw_curves
 from solvers.oracle import from_truth
 from solvers.pipeline import COMMAND_DEFAULTS as D
-from solvers.pipeline import DEFAULT_SOLVER, read_image
+from solvers.pipeline import COMMAND_SOLVER, read_image
 
 EPILOG = """examples:
   python -m harness calibrate render/image.png --out out/cal
@@ -64,9 +64,12 @@ def register(sub):
                    help="fisheye image (PNG 8/16-bit, JPEG, EXR, ...), rendered or real; several photos of one "
                         "camera give one lens fitted to all of them")
     p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--solver", default=DEFAULT_SOLVER,
-                   help=f"solver name (default {DEFAULT_SOLVER}, the best well-posed one; 'paper' is "
-                        "the paper's exact method; see solvers.registry)")
+    p.add_argument("--solver", default=COMMAND_SOLVER,
+                   help=f"solver name (default {COMMAND_SOLVER}: every lens family of solvers.selection fitted "
+                        "with the structure constraints and the one the data choose, by an information "
+                        "criterion among those the lines determine; the table is in diagnostics.json under "
+                        "fit.selection; 'paper+manhattan' is one family alone, 'paper' the paper's exact "
+                        "method; see solvers.registry)")
     p.add_argument("--lines", default="auto",
                    help="'auto' (extract from the image, default) or a render's truth.json (or its folder)")
     p.add_argument("--circle", default=D["circle"],
@@ -127,7 +130,7 @@ def write_corrected(img, lens_model, out):
     return written
 
 
-def calibrate(image_paths, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="auto", mode="auto",
+def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
               refine=False, correct=True, seed=0) -> dict:
     """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
@@ -198,7 +201,8 @@ def run(args) -> int:
     rms = f.get("residual_rms_arcmin")
     print(f"calibrate: {d['lines']['n_curves']} curves in {len(d['lines']['families']) - (1 if '-1' in d['lines']['families'] else 0)}"
           f" families, circle ({d['circle']['method']}) {d['circle']['cx']:.2f},{d['circle']['cy']:.2f},"
-          f"{d['circle']['R']:.2f}; {d['solver']}: residual "
+          f"{d['circle']['R']:.2f}; {d['solver']}"
+          f"{' (chose ' + f['chosen_solver'] + ')' if f.get('chosen_solver') else ''}: residual "
           f"{'n/a' if rms is None else f'{rms:.3f}'} arcmin -> {os.path.join(args.out, 'model.json')}")
     if d["flags"]:  # one line: what the data cannot determine and what would settle it
         print("flagged: " + " | ".join(d["flags"]), file=sys.stderr)

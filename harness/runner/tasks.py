@@ -189,6 +189,8 @@ def task_calibration(cfg):
     e = accuracy.angular_error(truth, est)
     ea = accuracy.angular_error(truth, est, align_rotation=True)
     fam = family_of(cfg["solver"])
+    if fam == "auto":  # the family the data chose
+        fam = diag.get("family")
     floor = _json_cache("floor", {"lens": truth.to_dict(), "family": fam},
                         lambda: {k: v for k, v in accuracy.approximation_floor(truth, *best_member(truth, fam)).items() if k != "lens"})
     out.update({
@@ -407,6 +409,7 @@ def task_real(cfg):
             "n_curves": len(cal.curves), "n_families": len(set(fam[fam >= 0].tolist())),
             "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
             "residual_rms_arcmin": cal.diagnostics.get("residual_rms_arcmin"),
+            "chosen_solver": cal.diagnostics.get("chosen_solver", cfg["solver"]),
             "converged": cal.diagnostics.get("converged"),
             "rim_theta_deg": obs.get("rim_theta_deg"), "rim_theta_sigma_deg": obs.get("rim_theta_sigma_deg"),
             "observability": obs, "timings": dict(cal.timings), "calibrate_s": secs,

@@ -1,0 +1,96 @@
+"""The lens family chosen by the data (solver ``auto``): the rule on measured rows, and the whole choice
+on rooms with exact ground truth."""
+import pytest
+
+from core import lens
+from metrics.accuracy import angular_error
+from solvers import observability, pipeline, registry
+from solvers.oracle import from_truth, synthetic_room
+from solvers.selection import CANDIDATES, choose
+
+
+def _row(solver, k, rms, stat=0.1, valley=0.1, n=10000, inflate=1.0, **kw):
+    return {"solver": solver, "family": solver, "k": k, "rms_px": rms, "n_points": n, "inflate": inflate,
+            "stat_px_2sigma": stat, "valley_px_2sigma": valley, "valley_open": False, **kw}
+
+
+def test_the_rule_prefers_the_simpler_family_that_fits_as_well():
+    # 1 % more residual variance on 10000 independent points is chi2 100: a real misfit
+    rows = [_row("stiff", 3, 0.105), _row("flexible", 9, 0.100)]
+    assert choose(rows)["chosen"] == 1
+    # 0.05 % more (chi2 10) against six parameters more (6 ln 10000 = 55): the simpler one
+    rows = [_row("stiff", 3, 0.100025), _row("flexible", 9, 0.100)]
+    pick = choose(rows)
+    assert pick["chosen"] == 0 and not pick["assumed"]
+    assert pick["alternative"] == 1        # credible: chi2 10 <= 4 + 2 * 6
+
+
+def test_the_rule_falls_back_to_a_determined_family_and_says_so():
+    # the best criterion, but its valley is open: the determined one is reported, as an assumption
+    rows = [_row("stiff", 3, 0.105), _row("flexible", 9, 0.100, valley=40.0, structure_open=True)]
+    pick = choose(rows)
+    assert pick["best"] == 1 and pick["chosen"] == 0 and pick["assumed"]
+    assert pick["table"][1]["determined"] is False and pick["table"][0]["determined"] is True
+    # where the structure itself closes the valley, the undetermined winner stays (flagged by the pipeline)
+    rows[1]["structure_open"] = False
+    pick = choose(rows)
+    assert pick["chosen"] == 1 and not pick["assumed"]
+    # a determined family that misfits by more than the lines' own residual is no fallback
+    rows = [_row("stiff", 3, 0.15), _row("flexible", 9, 0.100, valley=40.0, structure_open=True)]
+    assert choose(rows)["chosen"] == 1
+    # nothing determined: the best fit stays, and is not called an assumption
+    rows = [_row("stiff", 3, 0.105, valley=5.0), _row("flexible", 9, 0.100, valley=40.0, structure_open=True)]
+    pick = choose(rows)
+    assert pick["chosen"] == 1 and not pick["assumed"]
+
+
+def test_the_rule_skips_failed_fits_and_reports_none_when_all_failed():
+    rows = [{"solver": "a", "error": "no valid lens"}, _row("b", 3, 0.2)]
+    assert choose(rows)["chosen"] == 1
+    assert choose([{"solver": "a", "error": "x"}])["chosen"] is None
+
+
+def _room(rotation, name="equisolid", size=512, sigma=0.1):
+    m = lens.preset(name, (size, size), 185.0)
+    return m, from_truth(synthetic_room(m, rotation_deg=rotation), sigma_px=sigma, seed=0)
+
+
+def test_a_one_parameter_family_cannot_follow_the_valley_but_the_polynomial_can():
+    _, cs = _room((0.0, 0.0, 0.0))
+    out = {}
+    for name in ("equisolid+manhattan", "paper+manhattan"):
+        r = registry.solve(name, curves=cs, max_points_per_curve=200)
+        out[name] = observability.valley_probe(r.lens, cs, r.diagnostics, family=r.diagnostics["family"])
+    es, pp = out["equisolid+manhattan"], out["paper+manhattan"]
+    # measured: equisolid a in [0.9994, 1.0006] (0.06 px); the polynomial's wider than 0.9 .. 1.1 (> 10 px)
+    assert 0.99 < es["a_range"][0] and es["a_range"][1] < 1.01 and es["valley_px_2sigma"] < 0.5
+    assert pp["a_range"][0] < 0.95 and pp["a_range"][1] > 1.05 and pp["valley_px_2sigma"] > 5.0
+
+
+@pytest.mark.parametrize("fov", [None, 185.0])
+def test_auto_on_a_room_seen_along_its_axes_assumes_the_family_and_says_so(fov):
+    m, cs = _room((0.0, 0.0, 0.0))
+    cal = pipeline.calibrate(curves=cs, solver="auto", fov_deg=fov)
+    sel = cal.diagnostics["selection"]
+    assert [r["solver"] for r in sel["candidates"]] == list(CANDIDATES)
+    assert sel["assumed"] and sel["chosen"] == "equisolid+manhattan"
+    assert cal.flagged and "does not determine the lens" in cal.flags[0] and "equisolid" in cal.flags[0]
+    # the truth is equisolid, so the assumption holds here: within 2 arcmin (measured about 0.3)
+    assert angular_error(m, cal.lens)["mean"] < 2.0
+
+
+def test_auto_on_a_rotated_room_is_determined_not_flagged_and_accurate():
+    m, cs = _room((17.0, -23.0, 11.0), name="stereographic")
+    cal = pipeline.calibrate(curves=cs, solver="auto")
+    sel = cal.diagnostics["selection"]
+    assert not sel["assumed"] and not cal.flagged, cal.flags
+    assert angular_error(m, cal.lens)["mean"] < 1.0
+    # the stereographic truth is fitted by its own family or one that contains it, never by a wrong stiff one
+    assert sel["chosen"] in ("stereographic+manhattan", "ucm+manhattan", "kannala_brandt+manhattan",
+                             "paper+manhattan")
+
+
+def test_auto_is_refused_outside_the_pipeline():
+    _, cs = _room((17.0, -23.0, 11.0))
+    with pytest.raises(Exception, match="pipeline"):
+        registry.solve("auto", curves=cs)
