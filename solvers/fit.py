@@ -84,7 +84,7 @@ from core.geometry import (
     smallest_eigvec,
     vanishing_directions,
 )
-from core.lens import MODELS, LensSpecError
+from core.lens import MODELS, LensModel, LensSpecError
 from solvers.objective import (
     MERGE_TOL_DEG,
     ORTH_CAP_DEG,
@@ -108,12 +108,15 @@ CENTRE_BOUND = 0.25
 # -- families ----------------------------------------------------------------
 
 def family_class(family):
-    """The zoo class of a fit family (any registered model name); UsageError otherwise.
+    """The zoo class of a fit family (any registered model name, or a :class:`LensModel`
+    subclass itself, such as an export format's family); UsageError otherwise.
 
     The class declares everything the fit needs: its vector form
     (``to_vector``/``from_vector``, scaled by the circle radius R, and
     ``vector_bounds``) and its start (``initial``).
     """
+    if isinstance(family, type) and issubclass(family, LensModel):
+        return family
     if family not in MODELS:
         raise UsageError(f"unknown lens family {family!r}; valid: {', '.join(MODELS)}")
     return MODELS[family]

@@ -24,8 +24,9 @@ def best_member(true_lens, family, n=64, refine_centre=True):
     Parameters
     ----------
     true_lens : LensModel
-    family : str
-        A fit family (a zoo model name, ``core.lens.MODELS``).
+    family : str or LensModel subclass
+        A fit family (a zoo model name, ``core.lens.MODELS``, or a class such as
+        an export format's family, ``core.lens.formats``).
     n : int
         Grid across the diameter used for the fit.
     """
