@@ -13,6 +13,8 @@ re-split the curves with the fitted lens and fit again (``--refine``); write
 * ``DIR/diagnostics.json``: circle, extraction and solver diagnostics, timings,
 * ``DIR/corrected_perspective.png`` / ``DIR/corrected_equirect.png`` (unless
   ``--no-correct``): the image corrected with the recovered lens.
+* with ``--export FORMAT[,FORMAT]``: the lens in other tools' files beside
+  ``model.json`` (``python -m harness lens --export``; ``cameras.txt``, ``camchain.yaml``, ...).
 
 Degenerate input is one line on stderr and exit code 2.
 """
@@ -31,6 +33,7 @@ import numpy as np
 from core import lens as L
 from core.errors import UsageError
 from correction import correct
+from harness.cli import lens as lens_cli
 from solvers import pipeline
 from solvers.curves import CurveSet
 from solvers.extract import draw_curves
@@ -90,6 +93,9 @@ def register(sub):
                    help="after the fit, re-split/merge/group the curves with the fitted lens and fit again")
     p.add_argument("--no-correct", action="store_true", help="do not write corrected images")
     p.add_argument("--seed", type=int, default=D["seed"], help="seed of the RANSAC steps (default 0)")
+    p.add_argument("--export", metavar="FORMAT[,FORMAT]",
+                   help="also write the lens for other tools beside model.json (python -m harness lens --export): "
+                        "opencv, omnidir, kalibr[:ds|eucm|omni-radtan|pinhole-equi], colmap[:MODEL], ocamcalib")
     p.set_defaults(func=run)
 
 
@@ -190,6 +196,7 @@ def calibrate(image_paths, out, *, solver=DEFAULT_SOLVER, lines="auto", circle="
 
 
 def run(args) -> int:
+    exports = lens_cli.parse_exports(args.export) if args.export else []
     d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
                   fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
                   min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
@@ -200,6 +207,7 @@ def run(args) -> int:
           f" families, circle ({d['circle']['method']}) {d['circle']['cx']:.2f},{d['circle']['cy']:.2f},"
           f"{d['circle']['R']:.2f}; {d['solver']}: residual "
           f"{'n/a' if rms is None else f'{rms:.3f}'} arcmin -> {os.path.join(args.out, 'model.json')}")
+    lens_cli.export_beside(os.path.join(args.out, "model.json"), exports)
     if d["flags"]:  # one line: what the data cannot determine and what would settle it
         print("flagged: " + " | ".join(d["flags"]), file=sys.stderr)
         return 3

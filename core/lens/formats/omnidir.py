@@ -88,9 +88,9 @@ class Omnidir(LensModel):
 
         ``xi`` from a grid (:data:`START_XI`), the least-squares distance of
         ``r = f sin t / (cos t + xi)`` from ``R t / theta`` over ``t`` in ``[0, theta]``;
-        the focal length puts the rim on the circle.  (Started from stereographic,
-        ``xi = 1``, the fit to a 185 deg Kannala–Brandt lens ends in a fold of the
-        distortion at 140 arcmin; from here at 0.17.)
+        the focal length puts the rim on the circle.  (Measured on the 185 deg Kannala–Brandt
+        preset: started from stereographic, ``xi = 1``, the fit ends in a fold of the
+        distortion, 139 arcmin mean error; from here at 0.17 arcmin.)
         """
         cx, cy, R = circle
         t = np.linspace(0.0, theta, 64)[None, :]
