@@ -366,3 +366,66 @@ def test_calibrate_export_names_checked_first(tmp_path):
                        "kalibr:xyz"])
     err = err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "kalibr:xyz" in err[0] and "valid: ds" in err[0], err
+
+
+@pytest.mark.parametrize("fmt,src,ext", [("opencv", "kannala_brandt", ".xml"), ("opencv", "kannala_brandt", ".json"),
+                                         ("omnidir", "ucm", ".xml"), ("omnidir", "ucm", ".json")])
+def test_filestorage_formats_by_the_file_name(fmt, src, ext, tmp_path):
+    m = PRESETS[src]
+    path = tmp_path / f"cam{ext}"
+    export_lens(m, fmt, str(path))
+    px, a = disc(m, 2000)
+    proj, _, _ = owner(fmt, None, path)
+    assert np.abs(proj(a) - px).max() < 1e-9
+    back = L.load(path)
+    assert back.name == m.name and np.abs(back.project(a)[0] - px).max() < 1e-9
+
+
+CAMCHAIN_DS = """cam0:
+  T_cam_imu:
+  - [1.0, 0.0, 0.0, 0.0]
+  - [0.0, 1.0, 0.0, 0.0]
+  - [0.0, 0.0, 1.0, 0.0]
+  - [0.0, 0.0, 0.0, 1.0]
+  cam_overlaps: []
+  camera_model: ds
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [-0.2, 0.6, 190.0, 191.0, 320.5, 318.25]
+  resolution: [640, 640]
+  rostopic: /cam0/image_raw
+"""
+
+
+def test_a_kalibr_camchain_not_written_here(tmp_path):
+    """Kalibr's own layout (keys sorted, a T_cam_imu, no field of view): read as its double sphere; the
+    field of view is what the corners see, capped where the model stops being valid."""
+    p = tmp_path / "camchain-imucam.yaml"
+    p.write_text(CAMCHAIN_DS)
+    m = L.load(p)
+    assert m.name == "double_sphere" and m.principal_point == (320.5, 318.25)
+    assert (m.xi, m.alpha, m.fx, m.fy) == (-0.2, 0.6, 190.0, 191.0)
+    it = [-0.2, 0.6, 190.0, 191.0, 320.5, 318.25]
+    px, a = disc(m, 2000)
+    assert np.abs(O.ds_project(*it, a) - px).max() < 1e-9
+    assert 180.0 < m.fov_deg <= 360.0
+    p.write_text(CAMCHAIN_DS.replace("camera_model: ds", "camera_model: pinhole").replace(
+        "distortion_model: none", "distortion_model: radtan").replace("[]\n  distortion_model", "[0.1, 0.0, 0.0, 0.0]\n"
+                                                                      "  distortion_model", 1))
+    rc, _, err = _run(["lens", str(p)])
+    err = err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "pinhole with distortion_model radtan is not read" in err[0], err
+
+
+def test_a_colmap_cameras_txt_not_written_here(tmp_path):
+    p = tmp_path / "cameras.txt"
+    p.write_text("# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+                 "# Number of cameras: 2\n3 SIMPLE_RADIAL_FISHEYE 640 480 200.0 320.5 240.5 -0.01\n"
+                 "4 PINHOLE 640 480 500 500 320 240\n")
+    m = L.load(p)  # the first camera; COLMAP's (320.5, 240.5) is this project's (320, 240)
+    assert m.name == "kannala_brandt" and m.principal_point == (320.0, 240.0) and m.fov_deg == 180.0
+    assert (m.fx, m.fy, m.k1, m.k2) == (200.0, 200.0, -0.01, 0.0)
+    p.write_text("1 PINHOLE 640 480 500 500 320 240\n")
+    rc, _, err = _run(["lens", str(p)])
+    err = err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "COLMAP model PINHOLE is not read" in err[0], err

@@ -236,6 +236,8 @@ def run(args):
         raise UsageError("--kalibr-model goes with --export kalibr")
     if args.colmap_model and args.export != "colmap":
         raise UsageError("--colmap-model goes with --export colmap")
+    if args.export:  # before anything is printed
+        formats.target(args.export, args.kalibr_model or args.colmap_model).check_path(args.out)
     m = _lens_of(args)
     print(json.dumps(m.to_dict(), indent=2))
     cx, cy, R = m.image_circle()
