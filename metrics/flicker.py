@@ -1,4 +1,60 @@
-"""Temporal metrics over a motion sequence, against the ground-truth sequence.
+"""Temporal metrics: the sub-pixel pan flicker measure, and the older
+ground-truth-sequence diagnostics.
+
+Sub-pixel pan flicker (:func:`subpixel_flicker`, the measure the report's
+``flicker`` / ``flicker_ratio`` columns hold)
+--------------------------------------------------------------------------
+
+One static fisheye image, one output view in which a pan is an exact shift
+(an equirect or cylindrical view with pitch = roll = 0: a change of yaw
+moves every ray by the same number of output columns), panned by exactly
+``1/N`` output pixel per frame, frames ``t = 0 .. N-1`` (``N`` odd, e.g.
+15, so the steps never resonate with the 1/32-px grid of fixed-point maps).
+Frame ``t`` samples, at output column ``u``, what frame 0 would sample at
+``u + t/N``.  Interleaving the frames column-wise::
+
+    G[v, u N + t] = ô_t[v, u]                       (exact, no interpolation)
+
+gives one signal per row sampled every ``1/N`` output pixel.  If the
+resampler produced, frame after frame, a properly sampled image moving
+rigidly -- a picture band-limited to the output's Nyquist frequency of 0.5
+cycles per output pixel -- ``G`` would be samples of one function with no
+content above 0.5 cycles per pixel.  With ``D[v, k] = G[v, k+1] - G[v, k]``
+the frame-to-frame differences along that signal (``ô_{t+1}[u] - ô_t[u]``,
+and ``ô_0[u+1] - ô_{N-1}[u]`` across a whole pixel) and ``P(f)`` the power
+spectrum of each row of ``D`` (Hann window; ``f`` in cycles per output
+pixel, up to ``N/2``), summed over rows and channels::
+
+    F = sqrt( sum_{f > 0.5} P(f) / sum_f P(f) )
+
+the RMS share of the frame-to-frame change that no properly sampled image
+moving rigidly could produce: 0 = temporally consistent, 1 = all change is
+inconsistent.  Aliasing under minification (nearest and bilinear below 1x:
+each frame samples detail beyond its Nyquist limit at a new phase), frames
+that stay constant for a few steps and then jump (fixed-point maps, cv2's
+table-driven ``lanczos4``) and nearest's blocks all put energy above 0.5;
+a *static* blur does not (it only removes energy, so a blurrier result
+scores at or below the sharp one).  No ground-truth render is needed.  A
+whole-pixel pan carries no information (every method scores 0 exactly):
+only the sub-pixel phases do.  The same measure applies to the
+camera-motion form (the scene turns by ``1/N`` output pixel per frame, the
+map stays fixed), provided the fisheye frames move smoothly themselves
+(rendered with >= 16 x 16 samples per pixel, or band-limited edges).
+
+The report gives ``F`` as a ratio to the oracle resampler's ``F`` on the same
+pan (``correction.oracle``: bilinear at ``n`` x the output resolution,
+``n = clip(4 / scale, 2, 16)``, then an ``n x n`` area average), so that 1.0 =
+as steady as resampling can be.
+
+Source: this project's design (issue 15 and the prototype it reports),
+resting on the sampling theorem: a rigid sub-pixel motion turns the frames
+of one view into one finer sampling of the moving picture (as multi-frame
+super-resolution reads it, e.g. Tsai & Huang 1984), so whatever that finer
+sampling holds above the output's Nyquist limit is what the output grid
+cannot show steadily.
+
+Ground-truth-sequence diagnostics (the report's ``flicker_excess*`` columns)
+--------------------------------------------------------------------------
 
 ``frames_hat`` are the corrected frames ``ô_t`` of a motion (the camera moves
 and the fisheye frames are corrected with one map, or the output view pans
@@ -12,16 +68,17 @@ ground-truth form)::
     gt_change = mean_{t, p, channel} |o_t(p) - o_{t-1}(p)|
     ratio     = 1 + excess / gt_change
 
-``excess`` counts only temporal change the truth does not have (aliasing
-shimmer under minification, 1/32-px steps of fixed-point maps); it is 0 for
-the ground truth itself, so the ratio normalises by the truth's own mean
-frame-to-frame change: 1.0 = as steady as the true render, 1.1 = 10 % extra
-change.
+``excess`` counts temporal change the truth does not have, but it also
+charges any difference in *where* the change happens: a correction that is
+merely blurrier than the truth "flickers" on every hard edge (the truth
+blurred by half a fisheye pixel scores 1.67 on the checkered room), and a
+ground-truth sequence rendered with few samples per pixel flickers itself
+(a hard edge moves in jumps), so the ratio normalises by an artefact.  It
+charges blur; it is kept as a diagnostic only.
 
 Blur-matched variant (:func:`flicker_index_matched`, this project's): the
 same formula against the ground truth blurred by the Gaussian that best
-matches the correction's static sharpness, so that blur is not counted as
-flicker on hard-edged scenes.
+matches the correction's static sharpness.
 
 tOF (Chu et al. 2020, TecoGAN, "temporal optical flow"): the mean over
 frames and valid pixels of ``|F(ô_{t-1}, ô_t) - F(o_{t-1}, o_t)|`` (Euclidean
@@ -44,6 +101,85 @@ def as_frames(frames, name="frames") -> np.ndarray:
     if a.shape[0] < 2:
         raise ValueError(f"{name} needs at least 2 frames, got {a.shape[0]}")
     return a
+
+
+#: the cut between what a properly sampled moving image can hold and what it cannot (cycles per output px)
+NYQUIST = 0.5
+
+
+def _scored_block(ok):
+    """Rows and the column slice of the largest full block of ``ok (h, w)``: the longest run of
+    columns valid on every row that has any valid pixel, then the rows valid over all of it."""
+    rows = ok.any(axis=1)
+    if not rows.any():
+        return rows, slice(0, 0)
+    cols = ok[rows].all(axis=0)
+    # longest run of True in cols
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], cols.astype(np.int8), [0]))))
+    starts, ends = edges[::2], edges[1::2]
+    if starts.size == 0:
+        return rows, slice(0, 0)
+    k = int(np.argmax(ends - starts))
+    sl = slice(int(starts[k]), int(ends[k]))
+    return ok[:, sl].all(axis=1), sl
+
+
+def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
+    """Flicker of a sub-pixel pan: the RMS share of inconsistent frame-to-frame change (module docstring).
+
+    Parameters
+    ----------
+    frames : ``(N, h, w)`` or ``(N, h, w, c)`` floats
+        Frame ``t`` is the output of a view shifted by exactly ``t / N``
+        output pixel (towards +u: frame ``t``'s column ``u`` sees what frame
+        0 sees at ``u + t / N``), ``t = 0 .. N-1``.
+    valid : optional ``(h, w)`` or ``(N, h, w)`` bool mask
+        Non-finite pixels are invalid too.  Scored: the largest block of
+        whole columns and rows valid in every frame (a view inside the image
+        circle is scored whole); ``nan`` when it is under 2 columns wide.
+    cutoff : float
+        The split, cycles per output pixel (0.5: the output's Nyquist limit).
+
+    Returns
+    -------
+    dict
+        ``F`` (the measure, in [0, 1]), ``high`` and ``total`` (the spectral
+        energies above the cut and in all, summed over rows and channels;
+        ``F = sqrt(high / total)``, ``nan`` when ``total`` is 0), ``steps``
+        (``N``), ``rows`` and ``cols`` (the block scored).
+
+    Notes
+    -----
+    Vectorised: one ``rfft`` over every row of the ``(h, w N - 1)``
+    difference signal; a 320 x 160 view panned in 15 steps takes ~50 ms.
+    """
+    a = as_frames(frames)
+    n_steps, h, w, c = a.shape
+    ok = np.all(np.isfinite(a), axis=(0, 3))
+    if valid is not None:
+        v = np.asarray(valid, bool)
+        if v.shape == (n_steps, h, w):
+            v = v.all(axis=0)
+        if v.shape != (h, w):
+            raise ValueError(f"valid must be (h, w) or (N, h, w) = {(n_steps, h, w)}, got {v.shape}")
+        ok &= v
+    rows, sl = _scored_block(ok)
+    nan = float("nan")
+    out = {"F": nan, "high": nan, "total": nan, "steps": int(n_steps), "rows": int(rows.sum()),
+           "cols": int(sl.stop - sl.start)}
+    if out["cols"] < 2 or out["rows"] == 0:
+        return out
+    blk = a[:, rows, sl, :]                                   # (N, r, cw, c)
+    r, cw = blk.shape[1], blk.shape[2]
+    g = blk.transpose(1, 2, 0, 3).reshape(r, cw * n_steps, c)  # G[v, u N + t] = ô_t[v, u]
+    d = np.diff(g, axis=1)
+    d *= np.hanning(d.shape[1])[None, :, None]
+    p = np.abs(np.fft.rfft(d, axis=1)) ** 2
+    f = np.fft.rfftfreq(d.shape[1], d=1.0 / n_steps)          # cycles per output pixel
+    high = float(p[:, f > cutoff].sum())
+    total = float(p.sum())
+    out.update(high=high, total=total, F=float(np.sqrt(high / total)) if total > 0 else nan)
+    return out
 
 
 def _pair_valid(a, b, valid):
@@ -175,4 +311,4 @@ def tof(frames_hat, frames_gt, valid=None) -> dict:
             "gt_flow": float(np.mean(np.linalg.norm(fb, axis=3)[ok]))}
 
 
-__all__ = ["flicker_index", "flicker_index_matched", "MATCH_SIGMAS", "tof", "optical_flows", "as_frames"]
+__all__ = ["MATCH_SIGMAS", "NYQUIST", "as_frames", "flicker_index", "flicker_index_matched", "optical_flows", "subpixel_flicker", "tof"]

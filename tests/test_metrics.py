@@ -7,7 +7,7 @@ import pytest
 from scipy import ndimage
 
 from correction import magnification_from_jacobian, map_jacobian
-from metrics.flicker import flicker_index, tof
+from metrics.flicker import flicker_index, subpixel_flicker, tof
 from metrics.image import psnr, ssim
 from metrics.mosaic import mosaic_details, mosaic_index
 
@@ -37,7 +37,7 @@ def test_psnr_known_value_and_mask():
 
 def _ssim_reference(a, b):
     """Independent SSIM (scipy Gaussian, the same 11-tap 1.5 window), mean over the 'valid' interior."""
-    g = lambda x: ndimage.gaussian_filter(x, 1.5, truncate=5 / 1.5, mode="reflect")  # noqa: E731
+    g = lambda x: ndimage.gaussian_filter(x, 1.5, truncate=5 / 1.5, mode="reflect")
     c1, c2 = 0.01 ** 2, 0.03 ** 2
     ma, mb = g(a), g(b)
     va, vb, cab = g(a * a) - ma ** 2, g(b * b) - mb ** 2, g(a * b) - ma * mb
@@ -152,6 +152,58 @@ def test_flicker_mask_and_nan():
     assert f["excess"] == 0.0 and f["ratio"] == 1.0
     assert f["n"] == 3 * 48 - 2        # 3 frame pairs of 48 valid pixels; the NaN leaves both pairs it is in
     assert flicker_index(hat, gt)["excess"] > 0.01     # measured 0.038 unmasked
+
+
+# -- sub-pixel pan flicker ----------------------------------------------------------------------
+
+def _pan(fn, n_steps=15, w=200, h=3):
+    """Frames of a signal ``fn(x)`` (x in output px) panned by 1/n_steps px: frame t, column u sees u + t / n."""
+    u = np.arange(w, dtype=np.float64)
+    return np.stack([np.broadcast_to(fn(u + t / n_steps), (h, w)) for t in range(n_steps)])
+
+
+def test_subpixel_flicker_interleaves_exactly_and_splits_at_nyquist():
+    """Two cosines, 0.2 and 0.8 cycles/px: the frame differences hold them with amplitudes
+    2 A sin(pi f / N), so the share above 0.5 is known in closed form."""
+    n, a_lo, a_hi, f_lo, f_hi = 15, 1.0, 0.1, 0.2, 0.8
+    frames = _pan(lambda x: a_lo * np.cos(2 * np.pi * f_lo * x) + a_hi * np.cos(2 * np.pi * f_hi * x + 0.3), n)
+    e_lo, e_hi = (a_lo * np.sin(np.pi * f_lo / n)) ** 2, (a_hi * np.sin(np.pi * f_hi / n)) ** 2
+    r = subpixel_flicker(frames)
+    assert r["F"] == pytest.approx(math.sqrt(e_hi / (e_lo + e_hi)), rel=0.01)     # 0.371; measured 0.370
+    assert r["steps"] == n and r["rows"] == 3 and r["cols"] == 200
+    # a band-limited picture moving rigidly is consistent: only the window's leakage is left
+    assert subpixel_flicker(_pan(lambda x: np.cos(2 * np.pi * 0.2 * x) + 0.5 * np.sin(2 * np.pi * 0.45 * x)))["F"] < 1e-3
+    # the same frames in the wrong order are not a rigid motion
+    assert subpixel_flicker(frames[::-1])["F"] > 0.5                                 # measured 0.99
+
+
+def test_subpixel_flicker_charges_frames_that_stay_put_and_jump():
+    """Positions rounded to 1/5 px (3 steps of 1/15 each): a smooth picture, a jerky motion."""
+    def smooth(x):
+        return np.cos(2 * np.pi * 0.1 * x)
+
+    steady = subpixel_flicker(_pan(smooth))["F"]
+    u = np.arange(200.0)
+    judder = np.stack([np.broadcast_to(smooth(u + np.floor(t / 3) * 3 / 15), (3, 200)) for t in range(15)])
+    jf = subpixel_flicker(judder)["F"]
+    assert steady < 1e-3 and jf > 0.5, (steady, jf)     # measured 5e-8 and 0.82
+
+
+def test_subpixel_flicker_scores_the_full_block_of_valid_columns():
+    rng = _rng(7)
+    frames = _pan(lambda x: np.cos(2 * np.pi * 0.2 * x), w=60, h=4).copy()
+    noisy = frames.copy()
+    noisy[:, :, :5] = rng.uniform(-1, 1, (15, 4, 5))    # garbage in five masked-out columns ...
+    noisy[3, 2, 50] = np.nan                             # ... and a NaN: its column drops out with the right edge
+    ok = np.ones((4, 60), bool)
+    ok[:, :5] = False
+    r = subpixel_flicker(noisy, ok)
+    assert r["cols"] == 45 and r["rows"] == 4            # columns 5..49: the longest run valid on every row
+    assert r["F"] < 1e-3
+    assert subpixel_flicker(noisy)["F"] > 0.1
+    assert math.isnan(subpixel_flicker(frames, np.zeros((4, 60), bool))["F"])
+    with pytest.raises(ValueError, match="valid"):
+        subpixel_flicker(frames, np.ones((5, 5), bool))
 
 
 def test_tof_zero_for_identical_and_positive_for_wrong_motion():
