@@ -18,6 +18,10 @@ sweep and the harness's tasks all call it).
   interpolators with float32 maps and with fixed-point maps (``*_fixed``),
   the antialiased ``mipmap`` whose footprint follows the map's Jacobian, and
   the brute-force ``supersample`` reference.
+* :mod:`.oracle` — :func:`oracle_correct`, the reference resampler
+  (bilinear at ``n`` x the output resolution, ``n x n`` area average,
+  ``n = clip(4 / scale, 2, 16)``): what the flicker ratio and the PSNR
+  against the oracle are measured against; not one of the methods.
 * :mod:`.synthetic` — the procedural renderer: exact fisheye images and
   reference views of radiance over ray directions (tests and the analytic
   sweep cases, without Mitsuba).
@@ -39,9 +43,10 @@ from correction.maps import (
            view_at_scale,
 )
 from correction.methods import ANTIALIASED, METHODS, apply_map, correct, fixed_maps, footprint, mip_plan, prepare_image
+from correction.oracle import oracle_correct, oracle_factor
 
 __all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "jacobian_at", "magnification_from_jacobian",
            "magnification", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache",
            "METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "footprint",
-           "mip_plan"]
+           "mip_plan", "oracle_correct", "oracle_factor"]
