@@ -37,6 +37,9 @@ class Metric:
         Long description (figure titles and axes).
     log : bool
         Draw on a log axis.
+    reference : str
+        What ``gt`` is the value of (figure legends): the ground truth, or
+        the oracle resampler for the metrics measured against it.
     """
 
     name: str
@@ -48,6 +51,7 @@ class Metric:
     gt: str | float | None = None
     title: str = ""
     log: bool = False
+    reference: str = "ground truth"
 
 
 _ALL = [
@@ -71,20 +75,32 @@ _ALL = [
     # correction
     Metric("psnr", "PSNR dB", "dB", "higher", 0.5, 0.0, None, "PSNR vs ground truth (dB)"),
     Metric("ssim", "SSIM", "", "higher", 0.01, 0.0, 1.0, "SSIM vs ground truth"),
+    Metric("psnr_oracle", "PSNR vs oracle dB", "dB", "higher", 0.5, 0.0, None,
+           "PSNR vs the oracle resampler (dB): the resampler's own error"),
+    Metric("ssim_oracle", "SSIM vs oracle", "", "higher", None, None, 1.0, "SSIM vs the oracle resampler",
+           reference="oracle"),
     Metric("mosaic", "mosaic", "", "lower", gt="mosaic_gt", title="mosaic index", log=True),
     Metric("mosaic_gt", "mosaic GT", "", None, title="the ground truth's own mosaic index", log=True),
     Metric("mosaic_ratio", "mosaic ratio", "", "lower", 0.05, 0.1, 1.0, "mosaic index / ground truth's",
            log=True),
-    Metric("flicker", "flicker", "", "lower", gt=0.0, title="flicker excess (mean, [0,1] units)"),
+    Metric("flicker", "flicker F", "", "lower", gt="flicker_oracle",
+           title="pan flicker F (share of frame change above 0.5 cycles/px)", reference="oracle"),
+    Metric("flicker_oracle", "oracle F", "", None, title="the oracle resampler's pan flicker F"),
+    Metric("flicker_ratio", "flicker ratio", "", "lower", 0.05, 0.1, 1.0, "pan flicker F / oracle's",
+           log=True, reference="oracle"),
+    # diagnostics: the excess formula against ground-truth sequences (charges blur; metrics.flicker)
+    Metric("flicker_excess", "flicker excess", "", "lower", gt=0.0,
+           title="flicker excess vs GT sequence (charges blur; mean, [0,1] units)"),
     Metric("flicker_gt_change", "GT frame change", "", None, title="the ground truth's mean frame change"),
-    Metric("flicker_ratio", "flicker ratio", "", "lower", 0.05, 0.1, 1.0, "flicker ratio (÷ GT change)"),
+    Metric("flicker_excess_ratio", "excess ratio", "", "lower", gt=1.0,
+           title="flicker excess ratio (÷ GT change; charges blur)"),
     Metric("flicker_change", "frame change", "", None, title="the correction's mean frame change"),
     Metric("flicker_change_ratio", "frame change ratio", "", None, gt=1.0,
            title="frame change / ground truth's"),
     Metric("flicker_matched_ratio", "blur-matched", "", "lower", gt=1.0,
-           title="blur-matched flicker ratio (1 = ground truth)"),
-    Metric("pan_flicker_ratio", "pan flicker ratio", "", "lower", gt=1.0,
-           title="pan flicker ratio (1 = ground truth)"),
+           title="blur-matched excess ratio (1 = ground truth)"),
+    Metric("pan_excess_ratio", "pan excess ratio", "", "lower", gt=1.0,
+           title="excess ratio of a perspective pan (1 = ground truth; charges blur)"),
     Metric("magnification_median", "median magnification", "", None,
            title="median magnification over the scored pixels"),
     # real photographs, against the published calibration (over its disc up to 85 deg inside the frame,
@@ -114,8 +130,8 @@ METRICS: dict[str, Metric] = {m.name: m for m in _ALL}
 TABLES = {
     "calibration": ("centre_err_px", "mean_arcmin", "p95_arcmin", "max_arcmin", "mean_aligned_arcmin",
                     "residual_fit_arcmin", "residual_held_arcmin", "floor_arcmin", "solve_time_s"),
-    "correction": ("psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change",
-                   "flicker_ratio"),
+    "correction": ("psnr", "ssim", "psnr_oracle", "ssim_oracle", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
+                   "flicker_oracle", "flicker_ratio"),
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
     "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
              "rim_theta_deg", "rim_theta_sigma_deg"),
@@ -125,18 +141,22 @@ TABLES = {
 GATED = {
     "calibration": ("mean_arcmin", "p95_arcmin", "centre_err_px"),
     "circle": ("centre_err_px", "radius_err_px"),
-    "correction": ("psnr", "ssim", "mosaic_ratio", "flicker_ratio"),
+    "correction": ("psnr", "ssim", "psnr_oracle", "mosaic_ratio", "flicker_ratio"),
 }
 
 #: what a task keeps of its measurement (correction: of its scale-sweep record)
 RECORDED = {
-    "correction": ("psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change",
-                   "flicker_ratio", "flicker_change", "flicker_change_ratio", "pan_flicker_ratio",
+    "correction": ("psnr", "ssim", "psnr_oracle", "ssim_oracle", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
+                   "flicker_oracle", "flicker_ratio", "flicker_excess", "flicker_gt_change", "flicker_excess_ratio",
+                   "flicker_change", "flicker_change_ratio", "flicker_matched_ratio", "pan_excess_ratio",
                    "magnification_median"),
 }
 
 #: the metrics the report draws against output scale
-SCALE_FIGURES = ("psnr", "ssim", "mosaic", "flicker", "mosaic_ratio", "flicker_ratio")
+SCALE_FIGURES = ("psnr", "psnr_oracle", "ssim", "mosaic_ratio", "flicker", "flicker_ratio")
+
+#: the paper's two claims at a glance (:func:`reports.figures.claims_figure`)
+CLAIMS_FIGURE = ("mosaic_ratio", "flicker_ratio")
 
 
 def metric(name: str) -> Metric:
@@ -154,4 +174,4 @@ def tracked(kind: str) -> dict:
     return {n: (METRICS[n].better, METRICS[n].tol_abs, METRICS[n].tol_rel) for n in GATED.get(kind, ())}
 
 
-__all__ = ["Metric", "METRICS", "TABLES", "GATED", "RECORDED", "SCALE_FIGURES", "metric", "labels", "tracked"]
+__all__ = ["CLAIMS_FIGURE", "GATED", "METRICS", "RECORDED", "SCALE_FIGURES", "TABLES", "Metric", "labels", "metric", "tracked"]

@@ -14,7 +14,7 @@ import numpy as np
 from core import lens as _lens
 from correction import centre_magnification
 from correction.synthetic import ProceduralScene, render_fisheye, render_view
-from harness.runner.sweep import SweepCase
+from harness.runner.sweep import PAN_STEPS, SweepCase
 from solvers import oracle, registry
 
 
@@ -25,7 +25,7 @@ def auto_spp_side(scale, fine=4, lo=2, hi=16) -> int:
 
 def analytic_case(name, lens, scene: ProceduralScene, *, spp_fisheye=4, n_frames=6, step_px=0.1,
                   axis="y", pan_frames=0, pan_step_px=0.01, recovered=None, view_kind="perspective",
-                  view_kwargs=None, ref_fine=4) -> SweepCase:
+                  view_kwargs=None, ref_fine=4, flicker_steps=PAN_STEPS, oracle=True) -> SweepCase:
     """A :class:`SweepCase` with exact procedural ground truth.
 
     The camera motion turns the scene about ``axis`` by ``step_px / f`` rad
@@ -33,7 +33,8 @@ def analytic_case(name, lens, scene: ProceduralScene, *, spp_fisheye=4, n_frames
     fisheye pixels at the centre); the pan turns the view by ``pan_step_px``
     fisheye pixels per frame.  References are supersampled with
     :func:`auto_spp_side` of the view's centre scale (``ref_fine`` samples
-    per fisheye pixel).
+    per fisheye pixel).  ``flicker_steps`` and ``oracle`` go to the case
+    (the sub-pixel flicker pan and the oracle scores; 0 / False: off).
     """
     f = lens.pixels_per_radian()
     step = step_px / f
@@ -54,7 +55,7 @@ def analytic_case(name, lens, scene: ProceduralScene, *, spp_fisheye=4, n_frames
                      sequence=seq, reference_sequence=reference_sequence if frames else None,
                      recovered=dict(recovered or {}), view_kind=view_kind,
                      view_kwargs=dict(view_kwargs or {"fov_deg": 90.0}), pan_frames=int(pan_frames),
-                     pan_step_deg=math.degrees(pan_step_px / f),
+                     pan_step_deg=math.degrees(pan_step_px / f), flicker_steps=int(flicker_steps), oracle=bool(oracle),
                      meta={"scene": scene.kind, "lens_model": lens.name})
 
 

@@ -1,4 +1,6 @@
-"""Validation of the metrics themselves, measured on exact analytic ground truth.
+"""Validation of the metrics themselves, measured on exact analytic ground truth: PSNR, the mosaic
+index and the ground-truth-sequence flicker diagnostics (the excess formula; the sub-pixel pan
+flicker measure is validated in tests/test_flicker_validation.py).
 
 A procedural scene (a zone plate and a checkered room, both in a generic
 pose) is rendered by supersampling through the true lens (fisheye, 128^2
@@ -31,7 +33,8 @@ def _by(recs):
 @pytest.fixture(scope="module")
 def still():
     """Mosaic / PSNR sweep at magnifying scales (no sequences)."""
-    cases = [analytic_case("zone", LENS, ZONE, n_frames=0), analytic_case("check", LENS, CHECK, n_frames=0)]
+    cases = [analytic_case("zone", LENS, ZONE, n_frames=0, flicker_steps=0, oracle=False),
+             analytic_case("check", LENS, CHECK, n_frames=0, flicker_steps=0, oracle=False)]
     recs = S.run_scale_sweep(cases, (1, 2, 4, 8), ("nearest", "bilinear", "lanczos4"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -40,7 +43,7 @@ def still():
 @pytest.fixture(scope="module")
 def motion():
     """Flicker under camera motion (0.1 fisheye px per frame at the centre, 8 frames)."""
-    case = analytic_case("zone", LENS, ZONE, n_frames=8, step_px=0.1)
+    case = analytic_case("zone", LENS, ZONE, n_frames=8, step_px=0.1, flicker_steps=0, oracle=False)
     recs = S.run_scale_sweep([case], (0.25, 0.5, 1), ("nearest", "bilinear", "bilinear_fixed"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -49,7 +52,8 @@ def motion():
 @pytest.fixture(scope="module")
 def pan():
     """Flicker under a sub-pixel view pan (0.01 fisheye px per frame, 10 frames) at scale 1."""
-    case = analytic_case("zone", LENS, ZONE, n_frames=0, pan_frames=10, pan_step_px=0.01)
+    case = analytic_case("zone", LENS, ZONE, n_frames=0, pan_frames=10, pan_step_px=0.01, flicker_steps=0,
+                         oracle=False)
     recs = S.run_scale_sweep([case], (1,), ("bilinear", "bilinear_fixed", "nearest"), progress=False)
     assert not [r for r in recs if r["error"]]
     return _by(recs)
@@ -85,7 +89,7 @@ def test_psnr_orders_methods_on_band_limited_scene(still):
 
 def test_half_pixel_centre_error_dominates_psnr():
     """The same correction with the principal point off by half a pixel (the w/2 vs (w-1)/2 trap)."""
-    case = analytic_case("zone", LENS, ZONE, n_frames=0)
+    case = analytic_case("zone", LENS, ZONE, n_frames=0, flicker_steps=0, oracle=False)
     shifted = LENS.with_params(principal_point=(64.0, 64.0))   # true (63.5, 63.5)
     case.recovered = {"half_pixel": shifted}
     recs = S.run_scale_sweep([case], (1,), ("lanczos4",), progress=False)
@@ -97,22 +101,22 @@ def test_half_pixel_centre_error_dominates_psnr():
 
 @pytest.mark.parametrize("method", ["nearest", "bilinear"])
 def test_flicker_grows_as_scale_drops_below_one(motion, method):
-    r = [motion[("zone", method, s)]["flicker_ratio"] for s in (1, 0.5, 0.25)]
+    r = [motion[("zone", method, s)]["flicker_excess_ratio"] for s in (1, 0.5, 0.25)]
     # measured nearest 1.108 / 1.140 / 1.385, bilinear 1.001 / 1.003 / 1.157
     assert r[0] < r[1] < r[2]
     assert r[2] - r[0] > 0.1
-    assert motion[("zone", S.GT, 0.25)]["flicker_ratio"] == 1.0
+    assert motion[("zone", S.GT, 0.25)]["flicker_excess_ratio"] == 1.0
 
 
 def test_nearest_flickers_more_than_bilinear(motion):
     for s in (0.25, 0.5, 1):
         # measured 1.385 vs 1.157, 1.140 vs 1.003, 1.108 vs 1.001
-        assert motion[("zone", "nearest", s)]["flicker_ratio"] > motion[("zone", "bilinear", s)]["flicker_ratio"] + 0.05
+        assert motion[("zone", "nearest", s)]["flicker_excess_ratio"] > motion[("zone", "bilinear", s)]["flicker_excess_ratio"] + 0.05
 
 
 def test_fixed_point_maps_flicker_more_under_subpixel_pan(pan):
-    f = pan[("zone", "bilinear", 1)]["pan_flicker_ratio"]
-    q = pan[("zone", "bilinear_fixed", 1)]["pan_flicker_ratio"]
+    f = pan[("zone", "bilinear", 1)]["pan_excess_ratio"]
+    q = pan[("zone", "bilinear_fixed", 1)]["pan_excess_ratio"]
     # measured float 1.058, fixed (1/32 px) 1.575: the output moves in 1/32-px steps
     assert q > f + 0.3
     assert f < 1.15
@@ -121,8 +125,8 @@ def test_fixed_point_maps_flicker_more_under_subpixel_pan(pan):
 def test_fixed_point_maps_do_not_flicker_more_under_camera_motion(motion):
     """With one static map the 1/32-px quantisation is a fixed sampling offset, not a temporal step."""
     for s in (0.25, 0.5, 1):
-        f = motion[("zone", "bilinear", s)]["flicker_ratio"]
-        q = motion[("zone", "bilinear_fixed", s)]["flicker_ratio"]
+        f = motion[("zone", "bilinear", s)]["flicker_excess_ratio"]
+        q = motion[("zone", "bilinear_fixed", s)]["flicker_excess_ratio"]
         assert abs(q - f) < 0.01      # measured |difference| <= 0.001
 
 

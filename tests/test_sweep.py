@@ -2,6 +2,7 @@
 through the reports; the full sweep (slow)."""
 import csv
 import json
+import math
 
 import numpy as np
 import pytest
@@ -19,9 +20,9 @@ from .sweep_cases import analytic_case, default_cases
 LENS = L.preset("equisolid", image_size=(96, 96))
 ZONE = ProceduralScene("zoneplate", k=8).posed()
 
-KEYS = {"kind", "status", "case", "lens_source", "method", "scale", "width", "height", "psnr", "ssim", "mosaic",
-        "mosaic_gt", "mosaic_ratio", "flicker", "flicker_gt_change", "flicker_ratio", "pan_flicker_ratio", "seconds",
-        "error"}
+KEYS = {"kind", "status", "case", "lens_source", "method", "scale", "width", "height", "psnr", "ssim", "psnr_oracle",
+        "ssim_oracle", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_oracle", "flicker_ratio",
+        "flicker_excess", "flicker_gt_change", "flicker_excess_ratio", "pan_excess_ratio", "seconds", "error"}
 COR_KEYS = ["lens_source", "method", "scale"]
 
 
@@ -65,11 +66,43 @@ def test_one_source_step_scores_as_the_whole_sweep(case, small):
     whole = {(r["lens_source"], r["method"]): r for r in small if r["scale"] == 4.0}
     for r in recs:
         w = whole[(r["lens_source"], r["method"])]
-        for k in ("psnr", "ssim", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker", "flicker_ratio",
-                  "flicker_gt_change", "magnification_median"):
-            assert r[k] == w[k], (r["method"], k)
+        for k in ("psnr", "ssim", "psnr_oracle", "ssim_oracle", "mosaic", "mosaic_gt", "mosaic_ratio", "flicker",
+                  "flicker_oracle", "flicker_ratio", "flicker_excess", "flicker_excess_ratio", "flicker_gt_change",
+                  "magnification_median"):
+            if r["method"] == S.GT and k in ("psnr_oracle", "ssim_oracle"):
+                assert math.isnan(r[k])       # the truth against the true lens's oracle: only when it is swept
+                continue
+            assert r[k] == w[k] or (math.isnan(r[k]) and math.isnan(w[k])), (r["method"], k)
     with pytest.raises(KeyError, match="no lens source"):
         case.lenses(["no_such_source"])
+
+
+def test_flicker_is_the_pan_measure_against_the_oracle(case, small):
+    """``flicker`` is subpixel_flicker over the sweep's pan (true lens's views, each source's map), the ratio
+    is to the oracle on the same pan, and the PSNR against the oracle is the resampler's own error."""
+    from correction import correct, oracle_correct, oracle_factor
+    from metrics.flicker import subpixel_flicker
+
+    by = {(r["lens_source"], r["method"], r["scale"]): r for r in small}
+    views = S.pan_views(LENS, 4.0)
+    assert len(views) == S.PAN_STEPS and views[0].kind == "equirect" and views[0].width <= S.PAN_MAX_WIDTH
+    wrong = case.recovered["f+3%"]
+    for src, lens in (("true", LENS), ("f+3%", wrong)):
+        frames = np.stack([correct(case.image, lens, v, "bilinear")[0] for v in views])
+        orc = np.stack([oracle_correct(case.image, lens, v, oracle_factor(4.0))[0] for v in views])
+        r = by[(src, "bilinear", 4.0)]
+        assert r["flicker"] == pytest.approx(subpixel_flicker(frames)["F"], rel=1e-9)
+        assert r["flicker_oracle"] == pytest.approx(subpixel_flicker(orc)["F"], rel=1e-9)
+    for r in small:
+        if r["method"] != S.GT:
+            assert r["flicker_ratio"] == pytest.approx(r["flicker"] / r["flicker_oracle"], rel=1e-12)
+    # at 4x bilinear is the oracle but for its 2 x 2 box; nearest's blocks are not: measured 61.8 vs 21.7 dB
+    assert by[("true", "bilinear", 4.0)]["psnr_oracle"] > 40 > by[("true", "nearest", 4.0)]["psnr_oracle"]
+    g = by[("true", S.GT, 4.0)]
+    assert 15 < g["psnr_oracle"] < 60 and math.isnan(g["flicker_ratio"])   # the truth against the oracle: 26.5 dB
+    off = S.sweep_step(S.SweepCase("plain", LENS, case.image, case.reference, flicker_steps=0, oracle=False),
+                       4.0, ["bilinear"])
+    assert all(math.isnan(r["flicker_ratio"]) and math.isnan(r["psnr_oracle"]) for r in off)
 
 
 def test_a_failing_case_is_recorded_and_the_sweep_goes_on():
@@ -101,7 +134,7 @@ def test_outputs_and_figures(small, tmp_path):
     with open(paths["md"]) as fh:
         md = fh.read()
     assert "| true | nearest | 4 |" in md and "Best method per lens source and scale" in md
-    assert "| PSNR dB | SSIM | mosaic | mosaic GT | mosaic ratio |" in md
+    assert "| PSNR dB | SSIM | PSNR vs oracle dB | SSIM vs oracle | mosaic | mosaic GT | mosaic ratio |" in md
     names = {p.rsplit("/", 1)[-1] for p in (f["path"] for f in F.scale_figures(small, str(tmp_path)))}
     assert names == {"metrics_vs_scale_true.png", "metrics_vs_scale_f_3%.png"}
 

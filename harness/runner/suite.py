@@ -22,7 +22,7 @@ A suite has up to four sections, each a cartesian product::
     lenses = ["equidistant"]
     methods = ["tangent", "robust"]
 
-    [correction]                   # correct -> PSNR, SSIM, mosaic, flicker
+    [correction]                   # correct -> PSNR, SSIM (vs truth, vs oracle), mosaic, flicker
     scenes = ["room"]
     lenses = ["equidistant"]
     lens_sources = ["true", "paper+manhattan"]   # "true" or a solver name
@@ -30,7 +30,8 @@ A suite has up to four sections, each a cartesian product::
     fov = 90.0
     scales = [0.25, 1, 4]
     methods = ["nearest", "bilinear"]
-    frames = 4                     # camera-motion frames for flicker (0: none)
+    frames = 4                     # camera-motion frames for the excess diagnostics (0: none;
+                                   # the flicker ratio needs none: a sub-pixel pan of the still image)
 
     [real]                         # real photographs vs their published calibration
     dir = "../shared/data/real/urban_back"   # photos and calibration relative to it

@@ -3,12 +3,17 @@
 :func:`run_scale_sweep` corrects each case's fisheye image (and its
 camera-motion sequence) at each output scale with each interpolation method,
 once with the true lens and once with every recovered lens of the case (or
-the ``sources`` asked for), and scores each output against the ground-truth
-render of the same view and size: PSNR, SSIM (:mod:`metrics.image`), the
-mosaic index (:mod:`metrics.mosaic`) and the flicker index
-(:mod:`metrics.flicker`), each also as a ratio to the ground truth's own
-value (1.0 = as clean as the true render).  Correcting with the true lens
-isolates resampling error; the recovered lenses add calibration error.
+the ``sources`` asked for), and scores each output: PSNR and SSIM
+(:mod:`metrics.image`) against the ground-truth render of the same view and
+size (end-to-end quality) and against the oracle resampler's output of the
+same fisheye image (``psnr_oracle``, ``ssim_oracle``: the resampler's own
+error, :mod:`correction.oracle`), the mosaic index (:mod:`metrics.mosaic`,
+also as a ratio to the ground truth's own value), and the sub-pixel pan
+flicker (:func:`metrics.flicker.subpixel_flicker` over :func:`pan_views`:
+``flicker`` = F, ``flicker_oracle`` = the oracle's F on the same pan,
+``flicker_ratio`` = their ratio, 1.0 = as steady as resampling can be).
+Correcting with the true lens isolates resampling error; the recovered
+lenses add calibration error.
 
 This module is the loop only.  Correction is ``correction.correct`` (output
 scale: ``correction.view_at_scale``), the magnification the mosaic index
@@ -22,15 +27,12 @@ truth through callables, ``reference(view) -> image`` and
 ``reference_sequence(view) -> frames``, so Mitsuba renders and procedural
 scenes plug in alike.
 
-Reading the flicker numbers (measured, see tests/test_metrics_validation.py):
-on band-limited content (the zone plate) the excess formula isolates
-temporal artefacts; on hard edges (the checkered room) it also charges the
-correction for being blurrier than the truth (the truth blurred by half a
-fisheye pixel, with no temporal artefact at all, scores 1.67 at 4x), which
-``flicker_matched_ratio`` removes; that variant is meaningful only for a
-registered correction (a badly wrong lens drives it to tens).  The excess
-ignores change a correction *loses*: a blurry result can score 1.0 with a
-poor PSNR, so read flicker beside PSNR.
+The older ground-truth-sequence diagnostics stay where a case brings a
+camera-motion sequence (``flicker_excess``, ``flicker_excess_ratio``,
+``flicker_matched_ratio``) or a perspective pan (``pan_excess_ratio``):
+the excess formula of :func:`metrics.flicker.flicker_index`, which charges
+blur (the truth blurred by half a fisheye pixel, with no temporal artefact
+at all, scores 1.67 at 4x on hard edges; tests/test_metrics_validation.py).
 """
 from __future__ import annotations
 
@@ -38,19 +40,46 @@ import dataclasses
 import math
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from correction import METHODS, build_map, correct, magnification, view_at_scale
-from metrics.flicker import flicker_index, flicker_index_matched, tof
+from correction import METHODS, build_map, correct, magnification, oracle_correct, oracle_factor, view_at_scale
+from metrics.flicker import flicker_index, flicker_index_matched, subpixel_flicker, tof
 from metrics.image import psnr, ssim
 from metrics.mosaic import mosaic_details
 
 SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 GT = "ground_truth"
+#: the flicker pan: frames (steps of 1/N output px), view kind and extent (deg), largest width (px)
+PAN_STEPS = 15
+PAN_VIEW = {"kind": "equirect", "fov_deg": 120.0, "vfov_deg": 60.0}
+PAN_MAX_WIDTH = 256
+
+
+def pan_views(lens, scale, steps=PAN_STEPS, kind=PAN_VIEW["kind"], fov_deg=PAN_VIEW["fov_deg"],
+              vfov_deg=PAN_VIEW["vfov_deg"], max_width=PAN_MAX_WIDTH) -> list:
+    """The ``steps`` views of the flicker pan at output ``scale`` (for :func:`metrics.flicker.subpixel_flicker`).
+
+    An equirect (or cylindrical) view with pitch = roll = 0 centred on the
+    optical axis, ``fov_deg`` x ``vfov_deg`` (inside a 185 deg image circle:
+    its corners are 64 deg off the axis), narrowed in proportion where the
+    scale would make it wider than ``max_width`` pixels (so that the cost
+    stays bounded at large scales), and view ``t`` turned by
+    ``t * fov / (width * steps)`` degrees of yaw: exactly ``t / steps``
+    output pixel (column ``u`` of view ``t`` sees what view 0 sees at
+    ``u + t / steps``).
+    """
+    if kind not in ("equirect", "cylindrical"):
+        raise ValueError(f"a pan is an exact shift only in an equirect or cylindrical view, not {kind!r}")
+    v = view_at_scale(lens, kind, scale, fov_deg=fov_deg, vfov_deg=vfov_deg)
+    if v.width > max_width:
+        k = max_width / v.width
+        v = view_at_scale(lens, kind, scale, fov_deg=fov_deg * k, vfov_deg=vfov_deg * k)
+    step = v.fov_deg / v.width / steps
+    return [dataclasses.replace(v, yaw=v.yaw + t * step) for t in range(int(steps))]
 
 
 
@@ -77,6 +106,9 @@ class SweepCase:
         is ``reference`` of each panned view).  0 frames = none.
     pan_sources : lens sources that get the pan sequence (default only ``true``:
         the pan measures the resampler, e.g. fixed-point against float maps).
+    flicker_steps : frames of the sub-pixel flicker pan (:func:`pan_views`;
+        every lens source, the true lens's views); 0 = no flicker measure.
+    oracle : also score against the oracle resampler (``psnr_oracle``, ``ssim_oracle``).
     meta : free-form labels copied into every record (scene, lens model).
     """
 
@@ -92,6 +124,8 @@ class SweepCase:
     pan_frames: int = 0
     pan_step_deg: float = 0.0
     pan_sources: tuple = ("true",)
+    flicker_steps: int = PAN_STEPS
+    oracle: bool = True
     meta: dict = field(default_factory=dict)
 
     def lenses(self, sources=None) -> list:
@@ -172,7 +206,7 @@ def run_scale_sweep(cases, scales=SCALES, methods=None, progress=True, *, source
     keep_images : bool or callable ``(case, lens_source, method, scale) -> bool``:
         keep the images the figures use in the (selected) records, as
         ``_image`` (the output, or the reference for ``ground_truth``),
-        ``_frames`` and ``_pan_frames`` (sequences); ``reports`` leaves them
+        ``_frames``, ``_pan_frames`` and ``_flicker_frames`` (sequences); ``reports`` leaves them
         out of what it writes.  Large sweeps should select (a whole sweep's
         frames do not fit in memory).
     with_tof : also compute tOF (:func:`metrics.flicker.tof`) per record.
@@ -182,9 +216,13 @@ def run_scale_sweep(cases, scales=SCALES, methods=None, progress=True, *, source
     list of dict.  Per (case, lens source, method, scale): ``kind``
     (``correction``), ``case``, ``lens_source`` (``true`` or a recovered
     name), ``method``, ``scale``, ``width``, ``height``, ``psnr``, ``ssim``,
-    ``mosaic``, ``mosaic_gt``, ``mosaic_ratio``, ``flicker`` (excess),
-    ``flicker_gt_change``, ``flicker_ratio``, ``flicker_matched_ratio``
-    (blur-matched variant), ``pan_flicker_ratio``, ``seconds``, ``error``
+    ``psnr_oracle``, ``ssim_oracle`` (against the oracle resampler; the
+    ground truth's record: the truth against the oracle), ``mosaic``,
+    ``mosaic_gt``, ``mosaic_ratio``, ``flicker`` (the pan's F),
+    ``flicker_oracle``, ``flicker_ratio`` (F / the oracle's F), the
+    diagnostics ``flicker_excess``, ``flicker_gt_change``,
+    ``flicker_excess_ratio``, ``flicker_matched_ratio`` (blur-matched
+    variant), ``pan_excess_ratio``, ``seconds``, ``error``
     (None or the error text: a failing step is recorded and the sweep goes
     on), ``status`` (``ok`` or ``failed``), plus the case's ``meta``.  One
     ``method = ground_truth`` record per (case, scale) holds the floors.
@@ -239,48 +277,67 @@ def _sweep_step(case, scale, methods, sources, keep, with_tof):
         seq_gt = None
         if case.sequence is not None and case.reference_sequence is not None:
             seq_gt = np.asarray(case.reference_sequence(view), np.float64)
-        pan_views, pan_gt = [], None
+        persp_pan, pan_gt = [], None
         if case.pan_frames >= 2 and case.pan_step_deg:
-            pan_views = [_with_yaw(view, view.yaw + t * case.pan_step_deg) for t in range(case.pan_frames)]
-            pan_gt = np.stack([_ref(case.reference(v))[0] for v in pan_views])
+            persp_pan = [_with_yaw(view, view.yaw + t * case.pan_step_deg) for t in range(case.pan_frames)]
+            pan_gt = np.stack([_ref(case.reference(v))[0] for v in persp_pan])
+        flicker_pan = pan_views(case.lens, scale, case.flicker_steps) if case.flicker_steps >= 2 else []
         floor = _gt_floor(ref, ref_ok, seq_gt, map_true)
     except Exception as e:  # noqa: BLE001 - recorded, the sweep goes on
         return [{**_base(case, scale), "lens_source": "true", "method": GT, "error": _err(e),
                  "seconds": time.perf_counter() - t0}]
     nan = float("nan")
     gt = {**_base(case, scale, view), "lens_source": "true", "method": GT, "psnr": float("inf"), "ssim": 1.0,
+          "psnr_oracle": nan, "ssim_oracle": nan,
           "mosaic": floor["mosaic"], "mosaic_gt": floor["mosaic"], "mosaic_ratio": 1.0,
           "magnification_median": floor["magnification_median"],
-          "flicker": 0.0 if seq_gt is not None else nan,
+          "flicker": nan, "flicker_oracle": nan, "flicker_ratio": nan,
+          "flicker_excess": 0.0 if seq_gt is not None else nan,
           "flicker_gt_change": floor.get("flicker_gt_change", nan),
-          "flicker_ratio": 1.0 if seq_gt is not None else nan,
+          "flicker_excess_ratio": 1.0 if seq_gt is not None else nan,
           "flicker_matched_ratio": 1.0 if seq_gt is not None else nan,
-          "pan_flicker_ratio": 1.0 if pan_gt is not None else nan,
+          "pan_excess_ratio": 1.0 if pan_gt is not None else nan,
           "seconds": time.perf_counter() - t0, "error": None}
     if keep(case.name, "true", GT, scale):
         gt.update(_image=ref, _frames=seq_gt, _pan_frames=pan_gt)
     out = [gt]
     for src, lens in lenses:
-        out.extend(_sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pan_views, pan_gt,
-                                 floor, map_true if src == "true" else None, keep, with_tof))
+        recs, oracle = _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, persp_pan,
+                                     pan_gt, flicker_pan, floor, map_true if src == "true" else None, keep, with_tof)
+        out.extend(recs)
+        if src == "true" and oracle is not None:
+            # the ground truth against the oracle: what resampling the fisheye cannot bring back
+            valid = _and(_and(oracle[1], map_true[2]), ref_ok)
+            gt.update(psnr_oracle=psnr(ref, oracle[0], valid), ssim_oracle=ssim(ref, oracle[0], valid))
     return out
 
 
-def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pan_views, pan_gt, floor,
-                  mapping, keep, with_tof):
-    """The records of one lens source at one scale (every method)."""
+def _oracle_image(case, lens, view, scale):
+    """The oracle resampler's output of the case's still image in ``view`` and its validity (float64)."""
+    img, ok = oracle_correct(case.image, lens, view, oracle_factor(scale))
+    return np.asarray(img, np.float64), ok
+
+
+def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, persp_pan, pan_gt, flicker_pan,
+                  floor, mapping, keep, with_tof):
+    """The records of one lens source at one scale (every method), and the oracle's still ``(image, valid)``."""
     nan = float("nan")
     recs = {m: {**_base(case, scale, view), "lens_source": src, "method": m, "mosaic_gt": floor["mosaic"],
                 "flicker_gt_change": floor.get("flicker_gt_change", nan),
-                "magnification_median": floor["magnification_median"], "flicker": nan, "flicker_ratio": nan,
-                "flicker_matched_ratio": nan, "pan_flicker_ratio": nan, "error": None, "seconds": 0.0} for m in methods}
+                "magnification_median": floor["magnification_median"], "psnr_oracle": nan, "ssim_oracle": nan,
+                "flicker": nan, "flicker_oracle": nan, "flicker_ratio": nan, "flicker_excess": nan,
+                "flicker_excess_ratio": nan, "flicker_matched_ratio": nan, "pan_excess_ratio": nan, "error": None,
+                "seconds": 0.0} for m in methods}
+    oracle = None
     try:
         if mapping is None:
             mapping = _map_of(lens, view)
+        if case.oracle:
+            oracle = _oracle_image(case, lens, view, scale)
     except Exception as e:  # noqa: BLE001
         for r in recs.values():
             r["error"] = _err(e)
-        return list(recs.values())
+        return list(recs.values()), None
     keep_m = {m: bool(keep(case.name, src, m, scale)) for m in methods}
     blur_cache = {}  # blurred GT first frames, shared by the methods of this lens source (same mask)
     for m, rec in recs.items():
@@ -289,11 +346,15 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pa
             img, ok = correct(case.image, lens, view, m)
             img = np.asarray(img, np.float64)
             rec.update(_score(img, ok, ref, ref_ok, mapping, floor))
+            if oracle is not None:
+                valid = _and(_and(ok, mapping[2]), oracle[1])
+                rec.update(psnr_oracle=psnr(img, oracle[0], valid), ssim_oracle=ssim(img, oracle[0], valid))
             if seq_gt is not None:
                 frames = np.stack([correct(f, lens, view, m)[0] for f in case.sequence]).astype(np.float64)
                 fl = flicker_index(frames, seq_gt, mapping[2])
                 fm = flicker_index_matched(frames, seq_gt, mapping[2], cache=blur_cache)
-                rec.update(flicker=fl["excess"], flicker_change=fl["hat_change"], flicker_ratio=fl["ratio"],
+                rec.update(flicker_excess=fl["excess"], flicker_change=fl["hat_change"],
+                           flicker_excess_ratio=fl["ratio"],
                            flicker_change_ratio=fl["hat_change"] / fl["gt_change"] if fl["gt_change"] else nan,
                            flicker_matched_ratio=fm["ratio"], flicker_matched_sigma=fm["sigma"])
                 if with_tof:
@@ -305,13 +366,53 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pa
         except Exception as e:  # noqa: BLE001 - recorded, the sweep goes on
             rec["error"] = _err(e)
         rec["seconds"] += time.perf_counter() - t1
+    if flicker_pan:
+        _flicker(case, lens, flicker_pan, scale, recs, keep_m)
     if pan_gt is not None and src in case.pan_sources:
-        _pan(case, lens, pan_views, pan_gt, recs, keep_m)
-    return list(recs.values())
+        _pan(case, lens, persp_pan, pan_gt, recs, keep_m)
+    return list(recs.values()), oracle
+
+
+def _flicker(case, lens, views, scale, recs, keep):
+    """Sub-pixel pan flicker of every method and of the oracle (views outer, so each view's maps are reused)."""
+    live = [m for m, r in recs.items() if r["error"] is None]
+    if not live:
+        return
+    frames = {m: [] for m in (*live, "_oracle")}
+    valid = []
+    t1 = time.perf_counter()
+    try:
+        n = oracle_factor(scale)
+        for v in views:
+            valid.append(build_map(lens, v).valid)
+            frames["_oracle"].append(np.asarray(oracle_correct(case.image, lens, v, n)[0], np.float64))
+            for m in list(live):
+                try:
+                    frames[m].append(np.asarray(correct(case.image, lens, v, m)[0], np.float64))
+                except Exception as e:  # noqa: BLE001
+                    recs[m]["error"] = _err(e)
+                    live.remove(m)
+        valid = np.stack(valid)
+        f_oracle = subpixel_flicker(np.stack(frames["_oracle"]), valid)["F"]
+    except Exception as e:  # noqa: BLE001
+        for m in live:
+            recs[m]["error"] = _err(e)
+        return
+    for m in live:
+        pf = np.stack(frames[m])
+        f = subpixel_flicker(pf, valid)["F"]
+        recs[m].update(flicker=f, flicker_oracle=f_oracle,
+                       flicker_ratio=f / f_oracle if f_oracle > 0 else float("nan"),
+                       flicker_steps=len(views), flicker_width=int(views[0].width))
+        if keep[m]:
+            recs[m]["_flicker_frames"] = pf
+    dt = (time.perf_counter() - t1) / max(1, len(live))
+    for m in live:
+        recs[m]["seconds"] += dt
 
 
 def _pan(case, lens, views, pan_gt, recs, keep):
-    """Pan flicker: the still image corrected through each panned view (views outer, so maps are reused)."""
+    """Pan excess (the old formula): the still image corrected through each panned perspective view."""
     live = [m for m, r in recs.items() if r["error"] is None]
     frames = {m: [] for m in live}
     t1 = time.perf_counter()
@@ -333,7 +434,7 @@ def _pan(case, lens, views, pan_gt, recs, keep):
     for m in live:
         pf = np.stack(frames[m])
         fl = flicker_index(pf, pan_gt, valid)
-        recs[m].update(pan_flicker=fl["excess"], pan_flicker_gt_change=fl["gt_change"], pan_flicker_ratio=fl["ratio"])
+        recs[m].update(pan_excess=fl["excess"], pan_excess_gt_change=fl["gt_change"], pan_excess_ratio=fl["ratio"])
         if keep[m]:
             recs[m]["_pan_frames"] = pf
     dt = (time.perf_counter() - t1) / max(1, len(live))
@@ -347,4 +448,14 @@ def _err(e) -> str:
     return f"{type(e).__name__}: {e}{where}"
 
 
-__all__ = ["SweepCase", "run_scale_sweep", "sweep_step", "SCALES", "GT"]
+__all__ = [
+    "GT",
+    "PAN_MAX_WIDTH",
+    "PAN_STEPS",
+    "PAN_VIEW",
+    "SCALES",
+    "SweepCase",
+    "pan_views",
+    "run_scale_sweep",
+    "sweep_step",
+]

@@ -9,13 +9,15 @@ task returns its error text and the sweep goes on.
   error, spherical residual on fitted and held-out curves, the approximation
   floor of the solver's model family.
 * ``circle`` — image circle / optical centre by one method against the truth.
-* ``correction`` — correct the fisheye render (and its camera-motion
-  sequence) with the true or a recovered lens, at one scale with one method;
-  PSNR, SSIM, mosaic and flicker against the ground-truth reference render of
-  the same view and size, with the ground truth's own floor
-  (:func:`harness.runner.sweep.sweep_step` does the scoring, for the task's
-  lens source only: a recovered-lens task does not correct with the true
-  lens).  What it keeps is ``metrics.registry.RECORDED["correction"]``.
+* ``correction`` — correct the fisheye render with the true or a recovered
+  lens, at one scale with one method; PSNR, SSIM and mosaic against the
+  ground-truth reference render of the same view and size (with the ground
+  truth's own floor), PSNR / SSIM against the oracle resampler, and the
+  sub-pixel pan flicker against the oracle's (no render needed); with
+  ``frames >= 2`` also the excess diagnostics over a rendered camera-motion
+  sequence (:func:`harness.runner.sweep.sweep_step` does the scoring, for the
+  task's lens source only: a recovered-lens task does not correct with the
+  true lens).  What it keeps is ``metrics.registry.RECORDED["correction"]``.
 * ``real`` — a real photograph (or a group of photos of one camera) through
   the one calibration pipeline exactly as ``python -m harness calibrate PHOTO
   --out DIR`` runs it with its defaults, scored against the photo's published
