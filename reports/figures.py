@@ -1,6 +1,7 @@
-"""Figures of the report (PNG, matplotlib Agg): angular error against field
-angle, image metrics against output scale (titles, log axes and ground-truth
-floors from :mod:`metrics.registry`), side-by-side crops of the images tasks
+"""Figures of the report (PNG, matplotlib Agg): the paper's two claims
+(mosaic and flicker against output scale), angular error against field
+angle, image metrics against output scale (titles, log axes and reference
+values from :mod:`metrics.registry`), side-by-side crops of the images tasks
 saved, and frame-difference strips of corrected sequences.
 
 Records are task records (``kind``, ``status``, metrics); the records of
@@ -14,7 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from metrics.registry import SCALE_FIGURES, metric
+from metrics.registry import CLAIMS_FIGURE, SCALE_FIGURES, metric
+
+
+def _plottable(v) -> bool:
+    """A finite number below the store's stand-in for infinity (1e308)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and bool(np.isfinite(v)) and abs(v) < 1e300
 
 
 def _plt():
@@ -101,6 +107,7 @@ def make_all(records, fig_dir) -> list[dict]:
         out += field_angle_figures(cal, fig_dir)
     cor = [r for r in ok if r.get("kind") == "correction"]
     if cor:
+        out += claims_figure(cor, fig_dir)
         out += scale_figures(cor, fig_dir)
     seen = set()
     crops = defaultdict(dict)
@@ -135,6 +142,67 @@ def crop_figures(groups, fig_dir):
         crops_figure(imgs, p, title=group)
         out.append({"section": "correction", "path": p, "title": f"Centre crops: {group}"})
     return out
+
+
+#: the methods of the claims figure, in drawing order (the rest of a run's methods are left out)
+CLAIMS_METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed", "mipmap", "aniso", "supersample")
+
+
+def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> list[dict]:
+    """The paper's two claims at a glance: mosaic ratio and flicker ratio against output scale.
+
+    One panel per metric (default ``mosaic_ratio``, ``flicker_ratio``), a
+    curve per method (mean over the run's cases) for the ``source`` lens
+    (the resampler alone; the first source when the run has no ``true``),
+    log axes, the reference (1.0: the ground truth's mosaic, the oracle's
+    flicker) and the goal (1.1).  Nearest should rise with magnification on
+    the left and nearest and bilinear below 1x on the right, the antialiased
+    methods staying flat on both.  Section ``summary``.
+    """
+    plt = _plt()
+    rs = [r for r in records if r.get("method") != "ground_truth"]
+    sources = sorted({r.get("lens_source") for r in rs}, key=str)
+    if not sources:
+        return []
+    src = source if source in sources else sources[0]
+    rs = [r for r in rs if r.get("lens_source") == src]
+    scales = sorted({r["scale"] for r in rs if isinstance(r.get("scale"), (int, float))})
+    if not scales:
+        return []
+    fig, axes = plt.subplots(1, len(metrics), figsize=(6.2 * len(metrics), 4.4), squeeze=False)
+    drawn = False
+    for ax, m in zip(axes[0], metrics):
+        spec = metric(m)
+        by = defaultdict(lambda: defaultdict(list))
+        for r in rs:
+            v = r.get(m)
+            if _plottable(v) and v > 0:
+                by[r["method"]][r["scale"]].append(v)
+        names = [k for k in CLAIMS_METHODS if k in by] + sorted(k for k in by if k not in CLAIMS_METHODS)
+        for k in names:
+            xs = sorted(by[k])
+            style = "-" if k in ("nearest", "bilinear") else "--" if k in ("mipmap", "aniso", "supersample") else ":"
+            ax.plot(xs, [np.mean(by[k][x]) for x in xs], style, marker="o", ms=4, lw=1.6, label=k)
+            drawn = True
+        ax.axhline(1.0, color="k", lw=1.0, label=f"{spec.reference} (1)")
+        ax.axhline(1.1, color="grey", ls=":", lw=1.0, label="goal 1.1")
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xticks(scales, [f"{x:g}×" for x in scales])
+        ax.set_xlim(scales[0] / 1.3, scales[-1] * 1.3)
+        ax.legend(fontsize=7, ncol=2)
+        ax.set_xlabel("output scale (px per fisheye px at the view centre)")
+        ax.set_ylabel(spec.label)
+        ax.set_title(spec.title, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    if not drawn:
+        plt.close(fig)
+        return []
+    fig.suptitle(f"The paper's claims: blocks when magnifying, flicker when shrinking ({src} lens)", fontsize=11)
+    p = os.path.join(fig_dir, "paper_claims.png")
+    _save(fig, p)
+    return [{"section": "summary", "path": p,
+             "title": f"Mosaic and flicker against output scale ({src} lens): the paper's two claims"}]
 
 
 def field_angle_figures(records, fig_dir):
@@ -189,18 +257,18 @@ def scale_figures(records, fig_dir, metrics=SCALE_FIGURES):
             by = defaultdict(lambda: defaultdict(list))
             fl = defaultdict(list)
             for r in rs:
-                if isinstance(r.get(m), (int, float)) and np.isfinite(r[m]):
+                if _plottable(r.get(m)):
                     by[r["method"]][r["scale"]].append(r[m])
-                if isinstance(floor, str) and isinstance(r.get(floor), (int, float)) and np.isfinite(r[floor]):
+                if isinstance(floor, str) and _plottable(r.get(floor)):
                     fl[r["scale"]].append(r[floor])
             for method, d in sorted(by.items()):
                 s = sorted(d)
                 ax.plot(s, [np.mean(d[x]) for x in s], marker="o", ms=3, label=method)
             if fl:
                 s = sorted(fl)
-                ax.plot(s, [np.mean(fl[x]) for x in s], "k--", lw=1.5, label="ground truth")
+                ax.plot(s, [np.mean(fl[x]) for x in s], "k--", lw=1.5, label=spec.reference)
             elif isinstance(floor, (int, float)):
-                ax.axhline(floor, color="k", ls="--", lw=1.2, label=f"ground truth ({floor:g})")
+                ax.axhline(floor, color="k", ls="--", lw=1.2, label=f"{spec.reference} ({floor:g})")
             if m.endswith("_ratio"):
                 ax.axhline(1.1, color="grey", ls=":", lw=1.0, label="goal 1.1")
             ax.set_xscale("log", base=2)
@@ -221,4 +289,5 @@ def scale_figures(records, fig_dir, metrics=SCALE_FIGURES):
     return out
 
 
-__all__ = ["make_all", "scale_figures", "field_angle_figures", "crop_figures", "crops_figure", "flicker_strip"]
+__all__ = ["CLAIMS_METHODS", "claims_figure", "crop_figures", "crops_figure", "field_angle_figures", "flicker_strip",
+           "make_all", "scale_figures"]

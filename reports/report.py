@@ -3,8 +3,12 @@
 Tables (each row averages the tasks that share its keys):
 
 * calibration accuracy per scene x lens x lines x noise x solver;
-* correction quality per lens source x method x scale, with the ground
-  truth's own floor and the ratios to it (1.0 = as clean as the true render);
+* a summary first: solver x lens, method x scale (mosaic / flicker ratios,
+  PSNR against the truth and the oracle) and the real photographs, with the
+  paper-claims figure (:func:`summary_tables`);
+* correction quality per lens source x method x scale: PSNR / SSIM against
+  the ground truth and against the oracle resampler, the mosaic index with
+  the ground truth's own floor, the pan flicker with the oracle's;
 * the best method per lens source and scale (lowest worse ratio, against the goal);
 * the image-circle / optical-centre methods compared;
 * real photographs: one row per photo (or group) with the calibration
@@ -23,6 +27,7 @@ import html
 import json
 import os
 
+from correction import METHODS
 from metrics.registry import METRICS, TABLES, labels
 from reports import figures as F
 from reports import tables
@@ -41,14 +46,16 @@ def _section(kind):
 
 SECTIONS = [
     ("Calibration accuracy", "calibration", *_section("calibration"),
-     "Angular error of the recovered lens against the true `unproject` over the true image circle "
+     ("Angular error of the recovered lens against the true `unproject` over the true image circle "
      "(arcmin, ′); residuals are spherical distances of curve points to their fitted great circles on "
      "fitted and held-out lines; the floor is the best member of the solver's model family fitted "
-     "directly to the true lens."),
+     "directly to the true lens.")),
     ("Correction quality", "correction", *_section("correction"),
-     "Scale = output pixels per fisheye pixel at the view centre. PSNR/SSIM against the ground-truth "
-     "render of the same view and size; mosaic and flicker beside the ground truth's own values; "
-     "ratios of 1.0 mean as clean as the true render."),
+     ("Scale = output pixels per fisheye pixel at the view centre. PSNR/SSIM against the ground-truth "
+     "render of the same view and size (end-to-end quality) and against the oracle resampler's output of "
+     "the same fisheye image (the resampler's own error; inf where a method equals the oracle); the mosaic "
+     "index beside the ground truth's own (ratio 1.0 = as clean as the true render); the flicker F of a "
+     "sub-pixel pan beside the oracle's F (ratio 1.0 = as steady as resampling can be).")),
     ("Image circle and optical centre", "circle", *_section("circle"),
      "Centre and radius errors against the rendered lens's true image circle."),
 ]
@@ -146,66 +153,165 @@ def summary_text(records) -> str:
     return "\n\n".join(parts)
 
 
+#: the lens source of the summary's method x scale tables (the resampler alone), when the run has it
+SUMMARY_SOURCE = "true"
+
+
+def _scale_label(x):
+    return f"{tables.fmt(x)}×"
+
+
+def summary_tables(records) -> list[dict]:
+    """The report's headline tables, each ``{"title", "rows", "columns", "headers"}``, in reading order.
+
+    * calibration: one solver x ground-truth lens pivot (mean / p95 arcmin)
+      per scene, line source and noise level;
+    * correction: method x output scale pivots for :data:`SUMMARY_SOURCE`
+      (else the first lens source), of the paper's two artefacts (mosaic
+      ratio / flicker ratio) and of PSNR against the truth / the oracle;
+    * real photographs: one row per photo with the pipeline's verdict.
+    """
+    out = []
+    cal = [r for r in records if r.get("kind") == "calibration"]
+    keys = ["scene", "lines", "noise_px", "solver", "lens"]
+    rows = tables.group(cal, keys, ["mean_arcmin", "p95_arcmin"])
+    parts = {}
+    for r in rows:
+        parts.setdefault((r["scene"], r["lines"], r["noise_px"]), []).append(r)
+    for (scene, lines, noise), part in parts.items():
+        cells, cols = tables.pivot(part, "solver", "lens", ["mean_arcmin", "p95_arcmin"])
+        noise_txt = f", σ = {tables.fmt(noise)} px" if lines == "oracle" else ""
+        out.append({"title": f"Calibration ({scene}, {lines} lines{noise_txt}): mean / p95 angular error, arcmin",
+                    "rows": cells, "columns": ["solver", *cols], "headers": ["solver", *map(str, cols)]})
+    cor = [r for r in records if r.get("kind") == "correction"]
+    sources = sorted({r.get("lens_source") for r in cor}, key=str)
+    if sources:
+        src = SUMMARY_SOURCE if SUMMARY_SOURCE in sources else sources[0]
+        mine = [r for r in cor if r.get("lens_source") == src]
+        order = {m: i for i, m in enumerate(METHODS)}
+        rows = tables.group(mine, ["method", "scale"], ["mosaic_ratio", "flicker_ratio", "psnr", "psnr_oracle"])
+        rows.sort(key=lambda r: (order.get(r["method"], len(order)), r["scale"]))
+        for what, ms in (("mosaic ratio / flicker ratio (1.0 = the ground truth's mosaic, the oracle's flicker)",
+                          ["mosaic_ratio", "flicker_ratio"]),
+                         ("PSNR against the ground truth / against the oracle resampler, dB", ["psnr", "psnr_oracle"])):
+            cells, cols = tables.pivot(rows, "method", "scale", ms)
+            out.append({"title": f"Correction with the {src} lens: {what}", "rows": cells,
+                        "columns": ["method", *cols], "headers": ["method", *map(_scale_label, cols)]})
+    metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px"]
+    rrows = tables.real_rows(records, metrics)
+    if rrows:
+        for r in rrows:
+            r["status"] = r["status"] if len(r["status"]) <= 60 else r["status"][:57] + "..."
+        out.append({"title": f"{REAL_TITLE}: against the published calibration", "rows": rrows,
+                    "columns": ["camera", "photo", "solver", "status", *metrics],
+                    "headers": ["camera", "photo", "solver", "status", *labels(metrics)]})
+    return out
+
+
+class _Doc:
+    """report.md and index.html built side by side."""
+
+    def __init__(self, out_dir):
+        self.out_dir, self.md, self.html = out_dir, [], []
+
+    def heading(self, level, text):
+        self.md.append(f"{'#' * level} {text}\n")
+        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
+
+    def para(self, text):
+        self.md.append(text + "\n")
+        self.html.append(f"<p>{html.escape(text)}</p>")
+
+    def table(self, rows, columns, headers):
+        self.md.append(tables.markdown(rows, columns, headers))
+        self.html.append(tables.html_table(rows, columns, headers))
+
+    def figure(self, fig):
+        _add_figure(fig, self.out_dir, self.md, self.html)
+
+    def open_details(self, title, open_=False):
+        """A collapsible section (``<details>``) in index.html, a plain heading in report.md."""
+        self.md.append(f"## {title}\n")
+        self.html.append(f"<details{' open' if open_ else ''}><summary>{html.escape(title)}</summary>")
+
+    def close_details(self):
+        self.html.append("</details>")
+
+
 def write_report(records, out_dir, *, title="Fisheye correction harness report", figures=True,
                  compare=None, compare_label=None) -> dict:
-    """Write report.md, index.html, results.csv/json into ``out_dir``; return their paths."""
+    """Write report.md, index.html, results.csv/json into ``out_dir``; return their paths.
+
+    Both open with a summary (the headline tables of :func:`summary_tables`
+    and the paper-claims figure), then the details, one section per task
+    kind (in index.html each a collapsed ``<details>``, every table
+    sortable by a click on its header: a few lines of inline script; the
+    figures inlined, so the page is one self-contained file).
+    """
     os.makedirs(out_dir, exist_ok=True)
     write_results(records, out_dir)
     figs = []
     if figures:
         figs = F.make_all(records, os.path.join(out_dir, "figures"))
-    md = [f"# {title}\n"]
+    doc = _Doc(out_dir)
     ok = sum(r.get("status") == "ok" for r in records)
-    md.append(f"{len(records)} tasks: {ok} ok, {len(_failures(records))} failed.\n")
-    hparts = [f"<h1>{html.escape(title)}</h1><p>{len(records)} tasks: {ok} ok, "
-              f"{len(_failures(records))} failed.</p>"]
+    doc.heading(1, title)
+    doc.para(f"{len(records)} tasks: {ok} ok, {len(_failures(records))} failed.")
+    heads = summary_tables(records)
+    claims = [f for f in figs if f["section"] == "summary"]
+    if heads or claims:
+        doc.heading(2, "Summary")
+        for t in heads:
+            doc.heading(3, t["title"])
+            doc.table(t["rows"], t["columns"], t["headers"])
+        for fig in claims:
+            doc.figure(fig)
+        doc.para(FLICKER_NOTE)
     for sec_title, kind, keys, metrics, headers, blurb in SECTIONS:
         rows = section_rows(records, kind, keys, metrics)
         if not rows:
             continue
-        md += [f"## {sec_title}\n", blurb + "\n", tables.markdown(rows, keys + ["n", "failed"] + metrics, headers)]
-        hparts += [f"<h2>{html.escape(sec_title)}</h2><p>{html.escape(blurb)}</p>",
-                   tables.html_table(rows, keys + ["n", "failed"] + metrics, headers)]
+        doc.open_details(sec_title)
+        doc.para(blurb)
+        doc.table(rows, keys + ["n", "failed"] + metrics, headers)
         if kind == "correction":
             best = tables.best_per_scale(rows, goal=GOAL)
             if best:
                 cap = f"Best method per lens source and scale: lowest of the worse ratio; goal: both ratios <= {GOAL:g}"
                 bcols = ["lens_source", "scale", "method", "mosaic_ratio", "flicker_ratio", "meets_goal"]
                 bhead = ["lens", "scale", "method", *labels(["mosaic_ratio", "flicker_ratio"]), "meets goal"]
-                md += [f"{cap}.\n", tables.markdown(best, bcols, bhead)]
-                hparts += [f"<p>{html.escape(cap)}.</p>", tables.html_table(best, bcols, bhead)]
+                doc.para(f"{cap}.")
+                doc.table(best, bcols, bhead)
         if compare is not None:
-            crow = section_rows(compare, kind, keys, metrics)
-            drows = delta_rows(rows, crow, keys, metrics)
+            drows = delta_rows(rows, section_rows(compare, kind, keys, metrics), keys, metrics)
             if drows:
-                lab = compare_label or "the other run"
-                md += [f"### {sec_title}: this run − {lab}\n",
-                       tables.markdown(drows, keys + metrics, keys + [f"Δ {m}" for m in metrics])]
-                hparts += [f"<h3>{html.escape(sec_title)}: this run − {html.escape(lab)}</h3>",
-                           tables.html_table(drows, keys + metrics, keys + [f"Δ {m}" for m in metrics])]
+                doc.heading(3, f"{sec_title}: this run − {compare_label or 'the other run'}")
+                doc.table(drows, keys + metrics, keys + [f"Δ {m}" for m in metrics])
         for fig in figs:
             if fig["section"] == kind:
-                _add_figure(fig, out_dir, md, hparts)
-    metrics, cols, heads = real_table()
+                doc.figure(fig)
+        doc.close_details()
+    metrics, cols, rheads = real_table()
     rrows = tables.real_rows(records, metrics)
     if rrows:
-        md += [f"## {REAL_TITLE}\n", REAL_BLURB + "\n", tables.markdown(rrows, cols, heads)]
-        hparts += [f"<h2>{html.escape(REAL_TITLE)}</h2><p>{html.escape(REAL_BLURB)}</p>",
-                   tables.html_table(rrows, cols, heads)]
-    other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS}]
+        doc.open_details(REAL_TITLE)
+        doc.para(REAL_BLURB)
+        doc.table(rrows, cols, rheads)
+        doc.close_details()
+    other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS} | {"summary"}]
     if other:
-        md.append("## Images\n")
-        hparts.append("<h2>Images</h2>")
+        doc.open_details("Images")
         for fig in other:
-            _add_figure(fig, out_dir, md, hparts)
+            doc.figure(fig)
+        doc.close_details()
     fails = _failures(records)
     if fails:
-        md.append("## Failures\n")
-        md.append(tables.markdown(fails, ["kind", "hash", "error"]))
-        hparts.append("<h2>Failures</h2>" + tables.html_table(fails, ["kind", "hash", "error"]))
+        doc.open_details("Failures", open_=True)
+        doc.table(fails, ["kind", "hash", "error"], ["kind", "hash", "error"])
+        doc.close_details()
     paths = {"md": os.path.join(out_dir, "report.md"), "html": os.path.join(out_dir, "index.html")}
-    _atomic_write(paths["md"], "\n".join(md))
-    _atomic_write(paths["html"], _HTML_HEAD.format(title=html.escape(title)) + "\n".join(hparts) + "</body></html>\n")
+    _atomic_write(paths["md"], "\n".join(doc.md))
+    _atomic_write(paths["html"], _HTML_HEAD.format(title=html.escape(title)) + "\n".join(doc.html) + _HTML_TAIL)
     return paths
 
 
@@ -248,7 +354,49 @@ _HTML_HEAD = """<!doctype html><html><head><meta charset="utf-8"><title>{title}<
 <style>body{{font-family:sans-serif;max-width:1300px;margin:2em auto;color:#222}}
 table{{border-collapse:collapse;margin:1em 0;font-size:13px}}td,th{{border:1px solid #ccc;padding:3px 7px;text-align:right}}
 th{{background:#eee}}td:first-child,th:first-child{{text-align:left}}figure{{margin:1em 0}}img{{max-width:100%}}
+table.sortable th{{cursor:pointer}}table.sortable th[data-dir=asc]::after{{content:" ▲"}}
+table.sortable th[data-dir=desc]::after{{content:" ▼"}}
+details{{margin:1em 0;border-top:1px solid #ccc}}summary{{font-size:1.4em;font-weight:bold;padding:.4em 0;cursor:pointer}}
 figcaption{{font-size:13px;color:#555}}</style></head><body>
 """
 
-__all__ = ["write_report", "summary_text", "write_results", "csv_columns", "public", "SECTIONS", "GOAL"]
+#: the page's one script: a click on a header of a sortable table sorts its rows by that column
+#: (numbers by their ``data-v``, text otherwise; a second click reverses); it marks the page when done
+SORT_SCRIPT = """
+document.querySelectorAll("table.sortable th").forEach(function (th) {
+  th.addEventListener("click", function () {
+    var body = th.closest("table").tBodies[0];
+    var col = Array.prototype.indexOf.call(th.parentNode.children, th);
+    var asc = th.dataset.dir !== "asc";
+    th.parentNode.querySelectorAll("th").forEach(function (h) { delete h.dataset.dir; });
+    th.dataset.dir = asc ? "asc" : "desc";
+    function key(row) {
+      var c = row.children[col];
+      return c && c.dataset.v !== undefined ? parseFloat(c.dataset.v) : (c ? c.textContent : "");
+    }
+    var rows = Array.prototype.slice.call(body.rows);
+    rows.sort(function (a, b) {
+      var x = key(a), y = key(b), nx = typeof x === "number", ny = typeof y === "number";
+      var d = nx && ny ? x - y : nx ? -1 : ny ? 1 : String(x).localeCompare(String(y));
+      return asc ? d : -d;
+    });
+    rows.forEach(function (r) { body.appendChild(r); });
+  });
+});
+document.body.dataset.sortable = "ready";
+"""
+
+_HTML_TAIL = f"<script>{SORT_SCRIPT}</script></body></html>\n"
+
+#: what the flicker columns measure (the summary's note)
+FLICKER_NOTE = ("Flicker: the still fisheye image corrected through an equirect view panned by 1/15 output "
+                "pixel per frame; F is the RMS share of the frame-to-frame change above 0.5 cycles per output "
+                "pixel (what no properly sampled image moving rigidly can hold), and the flicker ratio is F "
+                "over the oracle resampler's F on the same pan (bilinear at n x the output size, n x n area "
+                "average, n = clip(4 / scale, 2, 16)). Above 1x the oracle is bilinear with a 2 x 2 box, and "
+                "bilinear scores 1.74 x its F on any scene: the box's share of bilinear's slope steps, not a "
+                "temporal artefact. The older excess ratio against ground-truth sequences, which charges "
+                "blur, is kept in results.csv as flicker_excess_ratio.")
+
+__all__ = ["GOAL", "SECTIONS", "SORT_SCRIPT", "csv_columns", "public", "summary_tables", "summary_text",
+           "write_report", "write_results"]

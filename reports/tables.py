@@ -12,6 +12,17 @@ def _num(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+#: how the results store writes an infinite value (JSON has no inf: a task writes +-1e308)
+STORED_INF = 1e308
+
+
+def _unstored(v):
+    """A stored value with the store's stand-in for infinity (:data:`STORED_INF`) read back as inf."""
+    if isinstance(v, float) and abs(v) >= STORED_INF:
+        return math.copysign(math.inf, v)
+    return v
+
+
 def fmt(v, digits=3):
     if v is None:
         return "—"
@@ -19,7 +30,7 @@ def fmt(v, digits=3):
         return "yes" if v else "no"
     if isinstance(v, float):
         if not math.isfinite(v):
-            return "inf" if v > 0 else ("nan" if v != v else "-inf")
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
         a = abs(v)
         if a != 0 and (a < 1e-3 or a >= 1e5):
             return f"{v:.2e}"
@@ -31,7 +42,9 @@ def group(records, keys, metrics, agg="mean"):
     """Rows ``keys + metrics`` averaged over the records sharing ``keys``.
 
     Only records with ``status == 'ok'`` count; ``n`` is how many did and
-    ``failed`` how many of the group failed.
+    ``failed`` how many of the group failed.  Infinite values (a PSNR of
+    identical images; stored as :data:`STORED_INF`) count as inf, so a
+    group holding one averages to inf.
     """
     groups = defaultdict(list)
     fails = defaultdict(int)
@@ -50,7 +63,9 @@ def group(records, keys, metrics, agg="mean"):
         row["n"] = len(rs)
         row["failed"] = fails.get(k, 0)
         for m in metrics:
-            vals = [r[m] for r in rs if _num(r.get(m))]
+            vals = [_unstored(r[m]) for r in rs
+                    if isinstance(r.get(m), (int, float)) and not isinstance(r.get(m), bool)
+                    and not math.isnan(r[m])]
             if not vals:
                 row[m] = None
             elif agg == "max":
@@ -126,6 +141,30 @@ def real_rows(records, metrics=()):
     return rows
 
 
+def pivot(rows, row_key, col_key, metrics, digits=3, sep=" / "):
+    """A pivot of :func:`group` rows: one row per ``row_key`` value, one column per ``col_key`` value.
+
+    Each cell joins the ``metrics`` of the matching row with ``sep``
+    (formatted by :func:`fmt`, "—" where absent).  Returns ``(cells, columns)``: ``cells`` a list of dicts
+    keyed by ``row_key`` and by each column value, plus ``_v`` (for each
+    column the first metric's number, for sorting); ``columns`` the column
+    values in sorted order ("—" where a combination is missing).  Rows keep the order in which their ``row_key``
+    first appears.
+    """
+    cols = sorted({r.get(col_key) for r in rows}, key=_sortkey)
+    order, cells = [], {}
+    for r in rows:
+        k = r.get(row_key)
+        if k not in cells:
+            order.append(k)
+            cells[k] = {row_key: k, "_v": {}}
+        cells[k][r.get(col_key)] = sep.join(fmt(r.get(m), digits) for m in metrics)
+        v = r.get(metrics[0]) if metrics else None
+        if _num(v):
+            cells[k]["_v"][r.get(col_key)] = v
+    return [cells[k] for k in order], cols
+
+
 def _sortkey(x):
     if isinstance(x, (int, float)):
         return (0, x, "")
@@ -142,14 +181,26 @@ def markdown(rows, columns, headers=None):
     return "\n".join(out) + "\n"
 
 
-def html_table(rows, columns, headers=None):
+def html_table(rows, columns, headers=None, sortable=True):
+    """An HTML table; ``sortable`` marks it for the report's column sorting (a click on a header).
+
+    A cell whose value is a finite number carries it in ``data-v`` (so that
+    numbers sort as numbers); so does a pivot cell (:func:`pivot`'s ``_v``).
+    """
     if not rows:
         return "<p><em>no results</em></p>"
     headers = headers or columns
-    h = "".join(f"<th>{html.escape(x)}</th>" for x in headers)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt(r.get(c)))}</td>" for c in columns) + "</tr>"
-                   for r in rows)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+
+    def cell(r, c):
+        v = r.get(c)
+        num = v if _num(v) else (r.get("_v") or {}).get(c)
+        attr = f' data-v="{float(num)!r}"' if _num(num) else ""
+        return f"<td{attr}>{html.escape(fmt(v))}</td>"
+
+    h = "".join(f"<th>{html.escape(str(x))}</th>" for x in headers)
+    body = "".join("<tr>" + "".join(cell(r, c) for c in columns) + "</tr>" for r in rows)
+    cls = ' class="sortable"' if sortable else ""
+    return f"<table{cls}><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def text(rows, columns, headers=None):
