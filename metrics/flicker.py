@@ -89,6 +89,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+from scipy.fft import next_fast_len
 
 
 def as_frames(frames, name="frames") -> np.ndarray:
@@ -150,8 +151,10 @@ def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
 
     Notes
     -----
-    Vectorised: one ``rfft`` over every row of the ``(h, w N - 1)``
-    difference signal; a 320 x 160 view panned in 15 steps takes ~50 ms.
+    Vectorised: one ``rfft`` (zero-padded to a fast length) over every row
+    and channel of the ``(h, w N - 1)`` difference signal
+    (``benchmarks/bench_flicker.py``: about 0.1 s for the sweep's largest
+    pan, 256 x 128 RGB in 15 steps).
     """
     a = as_frames(frames)
     n_steps, h, w, c = a.shape
@@ -171,12 +174,14 @@ def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
         return out
     blk = a[:, rows, sl, :]                                   # (N, r, cw, c)
     r, cw = blk.shape[1], blk.shape[2]
-    g = blk.transpose(1, 2, 0, 3).reshape(r, cw * n_steps, c)  # G[v, u N + t] = ô_t[v, u]
-    d = np.diff(g, axis=1)
-    d *= np.hanning(d.shape[1])[None, :, None]
-    p = np.abs(np.fft.rfft(d, axis=1)) ** 2
-    f = np.fft.rfftfreq(d.shape[1], d=1.0 / n_steps)          # cycles per output pixel
-    high = float(p[:, f > cutoff].sum())
+    g = blk.transpose(1, 3, 2, 0).reshape(r, c, cw * n_steps)  # G[v, :, u N + t] = ô_t[v, u, :]
+    d = np.diff(g, axis=2)
+    d *= np.hanning(d.shape[2])
+    n_fft = next_fast_len(d.shape[2], real=True)               # zero padding: the same energies, a fast length
+    spec = np.fft.rfft(d, n=n_fft, axis=2)
+    p = spec.real ** 2 + spec.imag ** 2
+    f = np.fft.rfftfreq(n_fft, d=1.0 / n_steps)                # cycles per output pixel
+    high = float(p[:, :, f > cutoff].sum())
     total = float(p.sum())
     out.update(high=high, total=total, F=float(np.sqrt(high / total)) if total > 0 else nan)
     return out
