@@ -105,6 +105,28 @@ def test_flicker_is_the_pan_measure_against_the_oracle(case, small):
     assert all(math.isnan(r["flicker_ratio"]) and math.isnan(r["psnr_oracle"]) for r in off)
 
 
+def test_a_memo_shares_the_oracle_between_steps(case, small):
+    """A harness task corrects one method: with a memo the oracle's still and pan are computed once a scale."""
+    import dataclasses
+
+    store, calls = {}, []
+
+    def memo(kind, key, produce):
+        k = (kind, json.dumps(key, sort_keys=True))
+        if k not in store:
+            calls.append(kind)
+            store[k] = produce()
+        return store[k]
+
+    c = dataclasses.replace(case, memo=memo)
+    got = [S.sweep_step(c, 4.0, [m], sources=["true"])[1] for m in ("nearest", "bilinear", "mipmap")]
+    assert calls == ["oracle_still", "oracle_flicker"]
+    whole = {r["method"]: r for r in small if r["scale"] == 4.0 and r["lens_source"] == "true"}
+    for r in got:
+        for k in ("psnr_oracle", "ssim_oracle", "flicker", "flicker_oracle", "flicker_ratio"):
+            assert r[k] == whole[r["method"]][k], (r["method"], k)
+
+
 def test_a_failing_case_is_recorded_and_the_sweep_goes_on():
     def broken(view):
         raise RuntimeError("renderer exploded")

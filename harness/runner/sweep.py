@@ -109,6 +109,13 @@ class SweepCase:
     flicker_steps : frames of the sub-pixel flicker pan (:func:`pan_views`;
         every lens source, the true lens's views); 0 = no flicker measure.
     oracle : also score against the oracle resampler (``psnr_oracle``, ``ssim_oracle``).
+    memo : optional ``memo(kind, key, produce) -> produce()``, remembering the
+        oracle's results across calls (a harness task corrects one method:
+        the oracle's still and its pan flicker are shared by a case's
+        methods).  ``kind`` is ``oracle_still`` (``produce`` returns
+        ``(image float32, valid bool)``) or ``oracle_flicker`` (a float);
+        ``key`` (JSON-able) names the lens, views and sub-pixel factor, the
+        memo must add what names the case's image.
     meta : free-form labels copied into every record (scene, lens model).
     """
 
@@ -126,6 +133,7 @@ class SweepCase:
     pan_sources: tuple = ("true",)
     flicker_steps: int = PAN_STEPS
     oracle: bool = True
+    memo: Callable | None = None
     meta: dict = field(default_factory=dict)
 
     def lenses(self, sources=None) -> list:
@@ -312,10 +320,33 @@ def _sweep_step(case, scale, methods, sources, keep, with_tof):
     return out
 
 
+def _memo(case, kind, key, produce):
+    """``produce()``, or the case's memo of it (:attr:`SweepCase.memo`) under ``kind`` and ``key``."""
+    return produce() if case.memo is None else case.memo(kind, key, produce)
+
+
 def _oracle_image(case, lens, view, scale):
     """The oracle resampler's output of the case's still image in ``view`` and its validity (float64)."""
-    img, ok = oracle_correct(case.image, lens, view, oracle_factor(scale))
-    return np.asarray(img, np.float64), ok
+    n = oracle_factor(scale)
+
+    def produce():
+        img, ok = oracle_correct(case.image, lens, view, n)
+        return np.asarray(img, np.float32), np.asarray(ok, bool)
+
+    img, ok = _memo(case, "oracle_still", {"lens": lens.to_dict(), "view": view.to_dict(), "n": n}, produce)
+    return np.asarray(img, np.float64), np.asarray(ok, bool)
+
+
+def _oracle_flicker(case, lens, views, scale, valid):
+    """The oracle's F on the pan ``views`` (memoised per lens, views and sub-pixel factor)."""
+    n = oracle_factor(scale)
+
+    def produce():
+        frames = np.stack([np.asarray(oracle_correct(case.image, lens, v, n)[0], np.float64) for v in views])
+        return float(subpixel_flicker(frames, valid)["F"])
+
+    key = {"lens": lens.to_dict(), "views": [v.to_dict() for v in views], "n": n}
+    return float(_memo(case, "oracle_flicker", key, produce))
 
 
 def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, persp_pan, pan_gt, flicker_pan,
@@ -374,18 +405,16 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
 
 
 def _flicker(case, lens, views, scale, recs, keep):
-    """Sub-pixel pan flicker of every method and of the oracle (views outer, so each view's maps are reused)."""
+    """Sub-pixel pan flicker of every method (views outer, so each view's map is reused) and of the oracle."""
     live = [m for m, r in recs.items() if r["error"] is None]
     if not live:
         return
-    frames = {m: [] for m in (*live, "_oracle")}
-    valid = []
+    frames = {m: [] for m in live}
     t1 = time.perf_counter()
     try:
-        n = oracle_factor(scale)
+        valid = []
         for v in views:
             valid.append(build_map(lens, v).valid)
-            frames["_oracle"].append(np.asarray(oracle_correct(case.image, lens, v, n)[0], np.float64))
             for m in list(live):
                 try:
                     frames[m].append(np.asarray(correct(case.image, lens, v, m)[0], np.float64))
@@ -393,7 +422,7 @@ def _flicker(case, lens, views, scale, recs, keep):
                     recs[m]["error"] = _err(e)
                     live.remove(m)
         valid = np.stack(valid)
-        f_oracle = subpixel_flicker(np.stack(frames["_oracle"]), valid)["F"]
+        f_oracle = _oracle_flicker(case, lens, views, scale, valid)
     except Exception as e:  # noqa: BLE001
         for m in live:
             recs[m]["error"] = _err(e)

@@ -162,6 +162,38 @@ def _json_cache(kind, key: dict, produce):
     return val
 
 
+def _array_cache(kind, key: dict, produce):
+    """Memoise ``produce()`` (a tuple of arrays) on disk under the cache dir by ``key`` (``.npz``)."""
+    root = cache_dir()
+    if not root:
+        return produce()
+    d = os.path.join(root, kind)
+    os.makedirs(d, exist_ok=True)
+    p = os.path.join(d, f"{config_hash(key)}.npz")
+    if os.path.isfile(p):
+        with np.load(p) as z:
+            return tuple(z[f"a{i}"] for i in range(len(z.files)))
+    val = tuple(np.asarray(a) for a in produce())
+    tmp = f"{p}.{os.getpid()}.tmp.npz"
+    np.savez_compressed(tmp, **{f"a{i}": a for i, a in enumerate(val)})
+    os.replace(tmp, p)
+    return val
+
+
+def oracle_memo(cfg):
+    """The sweep's memo (:attr:`harness.runner.sweep.SweepCase.memo`) for a task's fisheye render: the
+    oracle's still (``.npz``) and its pan flicker (JSON) shared by the tasks of every method."""
+    image = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}
+
+    def memo(kind, key, produce):
+        full = {"image": image, **key}
+        if kind == "oracle_still":
+            return _array_cache(kind, full, produce)
+        return _json_cache(kind, full, produce)
+
+    return memo
+
+
 def recover(cfg, solver, noise_px, lines="oracle", seed=0):
     """Calibrate the task's render with ``solver`` through :func:`solvers.pipeline.calibrate`;
     return (lens, diagnostics, fitted, held, curves)."""
@@ -245,7 +277,7 @@ def _curves_artifact(cfg, img, circle_est):
     except Exception as e:  # noqa: BLE001 - a picture is not worth failing the task
         return [{"section": "scenes", "path": None, "title": f"{cfg['scene']}: extraction failed: {e}"}]
     cv2.imwrite(p, draw_curves(img, curves))
-    fams = len(set(int(f) for f in curves.families if f >= 0))
+    fams = len({int(f) for f in curves.families if f >= 0})
     return [{"section": "scenes", "path": p,
              "title": f"{cfg['scene']} ({cfg['lens']}, {cfg['size']} px): {len(curves)} extracted curves, "
                       f"{fams} families"}]
@@ -316,7 +348,7 @@ def task_correction(cfg):
         recovered[src] = lens.from_dict(spec)
     case = SweepCase(name=f"{cfg['scene']}/{cfg['lens']}", lens=truth, image=image, reference=reference,
                      sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
-                     view_kwargs={"fov_deg": cfg["view_fov"]})
+                     view_kwargs={"fov_deg": cfg["view_fov"]}, memo=oracle_memo(cfg))
     keep = src == "true" and cfg["scale"] in CROP_SCALES and cfg["method"] in CROP_METHODS
     # the ground truth's record, then this task's (lens source, method) only
     recs = sweep_step(case, cfg["scale"], [cfg["method"]], sources=[src], keep_images=keep)
@@ -418,7 +450,7 @@ def task_real(cfg):
 
 def _finite_or_none(v):
     if isinstance(v, float) and not math.isfinite(v):
-        return None if v != v else (1e308 if v > 0 else -1e308)
+        return None if math.isnan(v) else (1e308 if v > 0 else -1e308)
     return v
 
 
