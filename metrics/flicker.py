@@ -151,10 +151,13 @@ def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
 
     Notes
     -----
-    Vectorised: one ``rfft`` (zero-padded to a fast length) over every row
-    and channel of the ``(h, w N - 1)`` difference signal
+    Vectorised: one ``rfft`` (zero-padded to a fast length that puts the
+    cut on a bin, which counts half to each side) over every row and
+    channel of the ``(h, w N - 1)`` difference signal
     (``benchmarks/bench_flicker.py``: about 0.1 s for the sweep's largest
-    pan, 256 x 128 RGB in 15 steps).
+    pan, 256 x 128 RGB in 15 steps).  The Hann window's resolution is
+    about ``2 / w`` cycles per pixel: a narrow view cannot tell content
+    just below the cut from content just above it.
     """
     a = as_frames(frames)
     n_steps, h, w, c = a.shape
@@ -177,11 +180,15 @@ def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
     g = blk.transpose(1, 3, 2, 0).reshape(r, c, cw * n_steps)  # G[v, :, u N + t] = ô_t[v, u, :]
     d = np.diff(g, axis=2)
     d *= np.hanning(d.shape[2])
-    n_fft = next_fast_len(d.shape[2], real=True)               # zero padding: the same energies, a fast length
+    # zero padding (the same energies) to a fast length that puts 0.5 cycles/px on a bin: bin k is at
+    # k N / n_fft cycles per output pixel, and the bin on the cut counts half to each side
+    n_fft = 2 * n_steps * next_fast_len(-(-d.shape[2] // (2 * n_steps)))
     spec = np.fft.rfft(d, n=n_fft, axis=2)
-    p = spec.real ** 2 + spec.imag ** 2
-    f = np.fft.rfftfreq(n_fft, d=1.0 / n_steps)                # cycles per output pixel
-    high = float(p[:, :, f > cutoff].sum())
+    p = (spec.real ** 2 + spec.imag ** 2).sum(axis=(0, 1))
+    k_cut = cutoff * n_fft / n_steps
+    k = np.arange(p.size)
+    weight = np.where(np.isclose(k, k_cut), 0.5, (k > k_cut).astype(np.float64))
+    high = float(p @ weight)
     total = float(p.sum())
     out.update(high=high, total=total, F=float(np.sqrt(high / total)) if total > 0 else nan)
     return out
