@@ -16,7 +16,11 @@ transfer ``cos^2(pi f / 2)`` averages 0.33 over the ``1/f^2`` spectrum of
 bilinear's frame-difference steps above 0.5 cycles/px, so bilinear scores
 ``1 / sqrt(0.33) = 1.74`` times the oracle on any scene
 (:func:`test_bilinear_above_1x_is_the_oracle_box_away`); the prototype's
-1.06 came from 8-bit frames, whose rounding noise swamps both.
+1.06 came from 8-bit frames, whose rounding noise swamps both.  In the
+camera-motion form (last tests) it does hold, and the fixed-point property
+does not: there the fisheye grid stays put while the picture moves, so every
+resampler shows the fisheye's own re-sampling, and one fixed map's 1/32-px
+rounding is a static offset.
 """
 import math
 
@@ -42,7 +46,9 @@ BLUR_SIGMA, MARGIN = 1.0, 6   # output px; the blurred frames are scored away fr
 
 
 def _frames(img, views, fn):
-    return np.stack([np.asarray(fn(img, v), np.float64) for v in views])
+    """``fn(image, view)`` per frame, float64: one image through every view, or ``img`` a list of frames."""
+    imgs = img if isinstance(img, list) else [img] * len(views)
+    return np.stack([np.asarray(fn(im, v), np.float64) for im, v in zip(imgs, views)])
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +60,7 @@ def scores():
         for s in SCALES:
             views = pan_views(LENS, s)
             n = oracle_factor(s)
-            orc = _frames(img, views, lambda im, v, n=n: oracle_correct(im, LENS, v, n)[0])
+            orc = _frames(img, views, fn=lambda im, v, n=n: oracle_correct(im, LENS, v, n)[0])
             row = {"oracle": subpixel_flicker(orc)["F"]}
             inner = np.zeros(orc.shape[1:3], bool)
             inner[:, MARGIN:-MARGIN] = True
@@ -62,7 +68,7 @@ def scores():
             row["blur"] = subpixel_flicker(np.stack([cv2.GaussianBlur(f, (0, 0), BLUR_SIGMA) for f in orc]),
                                            inner)["F"]
             for m in METHODS:
-                fr = _frames(img, views, lambda im, v, m=m: correct(im, LENS, v, m)[0])
+                fr = _frames(img, views, fn=lambda im, v, m=m: correct(im, LENS, v, m)[0])
                 row[m] = subpixel_flicker(fr)["F"]
                 if m == "bilinear":
                     row["bilinear_cropped"] = subpixel_flicker(fr, inner)["F"]
@@ -83,11 +89,11 @@ def test_blur_is_not_flicker(scores, scene):
     Not asserted for bilinear at 0.25x: blurring each frame of an aliased
     sequence filters it with taps a whole pixel apart, which pass content
     near 1, 2, ... cycles/px untouched: the aliasing stays, the steady part
-    shrinks (measured on the line grid 0.87 -> 0.93), as it should.
+    shrinks (measured on the line grid 0.85 -> 0.93), as it should.
     """
     for s in SCALES:
         r = scores[(scene, s)]
-        # measured blurred / unblurred oracle: zone 0.31 / 0.38 / 0.38 / 0.40, lines 0.54 / 0.40 / 0.42 / 0.42
+        # measured blurred / unblurred oracle: zone 0.35 / 0.38 / 0.38 / 0.40, lines 0.57 / 0.40 / 0.42 / 0.42
         assert r["blur"] <= r["oracle_cropped"], (s, r["blur"], r["oracle_cropped"])
         if s >= 2:
             # measured 0.48-0.53
@@ -97,9 +103,9 @@ def test_blur_is_not_flicker(scores, scene):
 @pytest.mark.parametrize("scene", SCENES)
 def test_minification_aliasing_is_flicker_and_antialiasing_removes_it(scores, scene):
     r = scores[(scene, 0.25)]
-    # measured (ratio to the oracle) zone: nearest 1.62, bilinear 1.41; lines: 1.57, 1.42
+    # measured (ratio to the oracle) zone: nearest 1.70, bilinear 1.46; lines: 1.61, 1.44
     assert _ratio(r, "nearest") >= 1.3 and _ratio(r, "bilinear") >= 1.3
-    # measured zone: mipmap 0.70, aniso 0.71, supersample 1.01; lines: 0.71, 0.69, 1.01
+    # measured zone: mipmap 0.74, aniso 0.74, supersample 1.01; lines: 0.73, 0.71, 1.01
     for m in ("mipmap", "aniso", "supersample"):
         assert _ratio(r, m) <= 1.1, (m, _ratio(r, m))
 
@@ -144,11 +150,57 @@ def test_fixed_point_and_table_driven_kernels_judder_when_magnifying(scores, sce
         r = scores[(scene, s)]
         # measured bilinear_fixed / bilinear: zone 6.7 / 18.1, lines 3.8 / 6.4
         assert r["bilinear_fixed"] >= 1.5 * r["bilinear"], (s, r["bilinear_fixed"], r["bilinear"])
-        # cv2's lanczos4 evaluates 1/32-px kernel tables even with float maps: measured 11.5 / 31.5 (zone)
+        # cv2's lanczos4 evaluates 1/32-px kernel tables even with float maps: measured 11.5 / 31.6 (zone)
         assert _ratio(r, "lanczos4") >= 3.0, (s, _ratio(r, "lanczos4"))
 
 
 def test_nearest_flickers_at_every_scale(scores):
     for (scene, s), r in scores.items():
-        # measured F 0.95-0.97 everywhere: its frames jump a whole source pixel at a time
+        # measured F 0.96-0.97 everywhere: its frames jump a whole source pixel at a time
         assert r["nearest"] > 0.9 and _ratio(r, "nearest") > 1.3, (scene, s)
+
+
+# -- the camera-motion form: the scene turns, the map stays, the fisheye is re-rendered ---------------
+
+CAM_LENS = L.preset("equidistant", image_size=(128, 128))   # Nyquist 19.8 cycles/rad
+CAM_ZONE = ProceduralScene("zoneplate", k=14.0).posed()      # k theta <= 15.7 cycles/rad over the view: band-limited
+
+
+@pytest.fixture(scope="module")
+def camera():
+    """The same measure on a camera motion: the scene turns by 1/15 output px per frame about the view's
+    vertical axis, each fisheye frame is rendered anew (4 x 4 samples: the zone plate is band-limited, so
+    its image moves smoothly) and corrected through one fixed view."""
+    out = {}
+    for s in (0.25, 4.0, 8.0):
+        view = pan_views(CAM_LENS, s)[0]
+        step = math.radians(view.fov_deg / view.width / 15)
+        fish = [render_fisheye(CAM_ZONE.rotated("y", -t * step), CAM_LENS, 4)[0].astype(np.float32)
+                for t in range(15)]
+        n = oracle_factor(s)
+        row = {"oracle": subpixel_flicker(_frames(fish, [view] * 15, fn=lambda f, v, n=n: oracle_correct(
+            f, CAM_LENS, v, n)[0]))["F"]}
+        for m in ("nearest", "bilinear", "bilinear_fixed", "mipmap", "aniso"):
+            row[m] = subpixel_flicker(_frames(fish, [view] * 15, fn=lambda f, v, m=m: correct(
+                f, CAM_LENS, v, m)[0]))["F"]
+        out[s] = row
+    return out
+
+
+def test_camera_motion_form_shrinking(camera):
+    r = camera[0.25]
+    # measured nearest 1.55, bilinear 1.45; mipmap 0.18, aniso 0.25 (x the oracle)
+    assert _ratio(r, "nearest") >= 1.3 and _ratio(r, "bilinear") >= 1.3
+    assert _ratio(r, "mipmap") <= 1.1 and _ratio(r, "aniso") <= 1.1
+
+
+def test_camera_motion_form_magnifying(camera):
+    """With the source grid fixed and the picture moving, every resampler shows the fisheye's own
+    re-sampling: bilinear is within 1.1x of the oracle here, and one fixed map's 1/32-px rounding is a
+    static offset, not a temporal step."""
+    for s in (4.0, 8.0):
+        r = camera[s]
+        # measured bilinear 1.04 / 1.02, bilinear_fixed 1.06 / 1.06, nearest 1.57 / 2.03
+        assert _ratio(r, "bilinear") <= 1.1, (s, _ratio(r, "bilinear"))
+        assert r["bilinear_fixed"] <= 1.1 * r["bilinear"], s
+        assert _ratio(r, "nearest") >= 1.3, s
