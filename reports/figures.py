@@ -149,15 +149,17 @@ CLAIMS_METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed"
 
 
 def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> list[dict]:
-    """The paper's two claims at a glance: mosaic ratio and flicker ratio against output scale.
+    """The paper's two claims at a glance: mosaic and flicker against output scale.
 
-    One panel per metric (default ``mosaic_ratio``, ``flicker_ratio``), a
-    curve per method (mean over the run's cases) for the ``source`` lens
-    (the resampler alone; the first source when the run has no ``true``),
-    log axes, the reference (1.0: the ground truth's mosaic, the oracle's
-    flicker) and the goal (1.1).  Nearest should rise with magnification on
-    the left and nearest and bilinear below 1x on the right, the antialiased
-    methods staying flat on both.  Section ``summary``.
+    One panel per metric (default :data:`metrics.registry.CLAIMS_FIGURE`:
+    the mosaic ratio, the pan flicker F with the oracle's F beside it, and
+    the flicker ratio), a curve per method (mean over the run's cases) for
+    the ``source`` lens (the resampler alone; the first source when the run
+    has no ``true``), log axes, the reference (the ground truth's mosaic,
+    the oracle's flicker) and, for ratios, the goal (1.1).  Mosaic should
+    rise for nearest above 1x; flicker F rises for every method as the
+    output shrinks, for nearest and bilinear far above the oracle and the
+    antialiased methods at or below it.  Section ``summary``.
     """
     plt = _plt()
     rs = [r for r in records if r.get("method") != "ground_truth"]
@@ -169,23 +171,31 @@ def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> lis
     scales = sorted({r["scale"] for r in rs if isinstance(r.get("scale"), (int, float))})
     if not scales:
         return []
-    fig, axes = plt.subplots(1, len(metrics), figsize=(6.2 * len(metrics), 4.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.4 * len(metrics), 4.6), squeeze=False)
     drawn = False
     for ax, m in zip(axes[0], metrics):
         spec = metric(m)
         by = defaultdict(lambda: defaultdict(list))
+        ref = defaultdict(list)
         for r in rs:
             v = r.get(m)
             if _plottable(v) and v > 0:
                 by[r["method"]][r["scale"]].append(v)
+            if isinstance(spec.gt, str) and _plottable(r.get(spec.gt)) and r[spec.gt] > 0:
+                ref[r["scale"]].append(r[spec.gt])
         names = [k for k in CLAIMS_METHODS if k in by] + sorted(k for k in by if k not in CLAIMS_METHODS)
         for k in names:
             xs = sorted(by[k])
             style = "-" if k in ("nearest", "bilinear") else "--" if k in ("mipmap", "aniso", "supersample") else ":"
             ax.plot(xs, [np.mean(by[k][x]) for x in xs], style, marker="o", ms=4, lw=1.6, label=k)
             drawn = True
-        ax.axhline(1.0, color="k", lw=1.0, label=f"{spec.reference} (1)")
-        ax.axhline(1.1, color="grey", ls=":", lw=1.0, label="goal 1.1")
+        if ref:
+            xs = sorted(ref)
+            ax.plot(xs, [np.mean(ref[x]) for x in xs], "k-", lw=2.2, alpha=0.6, label=spec.reference)
+        elif isinstance(spec.gt, (int, float)):
+            ax.axhline(spec.gt, color="k", lw=1.0, label=f"{spec.reference} ({spec.gt:g})")
+        if m.endswith("_ratio"):
+            ax.axhline(1.1, color="grey", ls=":", lw=1.0, label="goal 1.1")
         ax.set_xscale("log", base=2)
         ax.set_yscale("log")
         ax.set_xticks(scales, [f"{x:g}×" for x in scales])
