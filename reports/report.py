@@ -202,7 +202,7 @@ def summary_tables(records) -> list[dict]:
     if rrows:
         for r in rrows:
             r["status"] = r["status"] if len(r["status"]) <= 60 else r["status"][:57] + "..."
-        out.append({"title": f"{REAL_TITLE}: against the published calibration", "rows": rrows,
+        out.append({"title": "The real photographs, against the published calibration", "rows": rrows,
                     "columns": ["camera", "photo", "solver", "status", *metrics],
                     "headers": ["camera", "photo", "solver", "status", *labels(metrics)]})
     return out
@@ -266,7 +266,8 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
             doc.table(t["rows"], t["columns"], t["headers"])
         for fig in claims:
             doc.figure(fig)
-        doc.para(FLICKER_NOTE)
+        if any(r.get("kind") == "correction" for r in records):
+            doc.para(FLICKER_NOTE)
     for sec_title, kind, keys, metrics, headers, blurb in SECTIONS:
         rows = section_rows(records, kind, keys, metrics)
         if not rows:

@@ -297,6 +297,6 @@ def test_the_report_shows_the_real_photographs_table(tmp_path):
     assert "mean px vs published" in table and "rim θ σ °" in table
     with open(paths["html"], encoding="utf-8") as fh:
         html = fh.read()
-    assert "<h2>Real photographs</h2>" in html and "error (exit 2): no image circle found | pass --circle" in html
+    assert "<summary>Real photographs</summary>" in html and "error (exit 2): no image circle found | pass --circle" in html
     txt = summary_text(_records())
     assert "== Real photographs ==" in txt and "20.6" in txt

@@ -86,7 +86,7 @@ def test_summary_comes_first_then_collapsible_details(page):
     titles = [s for t, s, _ in p.texts if t == "h3"]
     assert titles[0].startswith("Calibration (room, oracle lines, σ = 0.1 px)")
     assert any(t.startswith("Correction with the true lens: mosaic ratio / flicker ratio") for t in titles)
-    assert any(t.startswith("Real photographs") for t in titles)
+    assert any(t.startswith("The real photographs") for t in titles)
     first_details = next(i for i, (tag, _) in enumerate(p.tags) if tag == "details")
     claims = [i for i, (tag, a) in enumerate(p.tags) if tag == "img" and "paper's two claims" in a.get("alt", "")]
     assert len(claims) == 1 and claims[0] < first_details          # the claims figure is in the summary
