@@ -118,7 +118,7 @@ def load_suite(name_or_path: str) -> dict:
         raise UsageError(f"{path}: unknown section(s) {', '.join(sorted(unknown))}; "
                          f"valid: render, {', '.join(SECTION_KEYS)}")
     render = data.setdefault("render", {})
-    for k, v in render.items():
+    for k in render:
         if k not in RENDER_KEYS:
             raise UsageError(f"{path}: [render] unknown key {k!r}; valid: {', '.join(RENDER_KEYS)}")
     for sec, keys in SECTION_KEYS.items():
