@@ -19,13 +19,16 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import threading
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from core.errors import UsageError
+from core.lens.base import NumpyOps
 from core.views import CUBE_FACES, VIEWS, View, cubemap_face
 
 #: map value stored at invalid output pixels (source pixels, far outside any image)
@@ -36,6 +39,80 @@ VIEW_KINDS = (*VIEWS, "cubemap")
 CACHE_SIZE = 8
 #: largest output accepted by :func:`view_at_scale` (pixels)
 MAX_OUTPUT_PIXELS = 200_000_000
+#: largest difference of a :func:`build_map` entry from the float64 map (:func:`exact_map`), in source
+#: px per px of the larger source side: float32 arithmetic, about 1.3 units in the last place of the
+#: coordinate (measured 1.3e-7 to 2.5e-7 over every model and view kind at 512^2, 1.6e-7 at 4096^2:
+#: 6.6e-4 px; the rounding of the float64 map to float32 alone is 3e-8); tests/test_maps_fast.py
+MAP_ACCURACY = 3e-7
+#: bytes per output pixel of a map (two float32 tables and the mask)
+MAP_BYTES_PER_PIXEL = 9
+#: pixels per block of the map builder and the Jacobian (their float32 temporaries stay in cache)
+CHUNK_PIXELS = 1 << 16
+#: float32 pixels this close to a decision (z against cos(fov/2); source px to the image rectangle)
+#: are decided in float64 (the float32 errors are below 1e-6 and 1e-3)
+_BAND_Z = np.float32(1e-5)
+_BAND_PX = np.float32(1e-2)
+
+
+def _default_threads():
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:   # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+#: threads of the map builder and the Jacobian (numpy releases the GIL inside its loops);
+#: change with :func:`set_threads`
+THREADS = _default_threads()
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def set_threads(n: int | None = None) -> int:
+    """Set the map builder's thread count (``None``: one per CPU this process may use); returns it."""
+    global THREADS, _POOL
+    with _POOL_LOCK:
+        THREADS = _default_threads() if n is None else max(1, int(n))
+        if _POOL is not None:
+            _POOL.shutdown(wait=False)
+            _POOL = None
+    return THREADS
+
+
+def parallel(fn, items):
+    """``[fn(i) for i in items]`` on :data:`THREADS` threads (in order; the first error is raised)."""
+    items = list(items)
+    if THREADS <= 1 or len(items) <= 1:
+        return [fn(i) for i in items]
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(THREADS, thread_name_prefix="correction")
+        pool = _POOL
+    return list(pool.map(fn, items))
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to allocate now (``MemAvailable`` of /proc/meminfo), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(nbytes: int, what: str):
+    """Raise UsageError (one line) when ``nbytes`` exceed the memory available now (:func:`available_memory`)."""
+    avail = available_memory()
+    if avail is not None and nbytes > avail:
+        raise UsageError(f"{what} needs {nbytes / 2**30:.1f} GiB but only {avail / 2**30:.1f} GiB of memory "
+                         "is available; choose a smaller output")
 
 
 @dataclass(eq=False)
@@ -80,25 +157,43 @@ class Map:
         return self.extras["jacobian"]
 
 
-def _diff_axis(a, ok, axis):
-    """Derivative of ``a`` along ``axis`` (unit spacing) using valid neighbours only."""
-    a = a.astype(np.float64)
-    fwd = np.full(a.shape, np.nan)
-    bwd = np.full(a.shape, np.nan)
-    sl = [slice(None)] * a.ndim
+def _diff_rows(a, ok, lo, hi, axis):
+    """Derivative along ``axis`` (unit spacing) of rows ``lo:hi`` of ``a`` from valid neighbours only.
 
-    def s(lo, hi):
-        t = list(sl)
-        t[axis] = slice(lo, hi)
-        return tuple(t)
-
-    d = a[s(1, None)] - a[s(None, -1)]
-    both = ok[s(1, None)] & ok[s(None, -1)]
-    d = np.where(both, d, np.nan)
-    fwd[s(None, -1)] = d      # a[i+1] - a[i]
-    bwd[s(1, None)] = d       # a[i] - a[i-1]
-    out = np.where(np.isfinite(fwd) & np.isfinite(bwd), 0.5 * (fwd + bwd), np.where(np.isfinite(fwd), fwd, bwd))
-    return np.where(ok, out, np.nan)
+    ``a, ok`` are the whole (h, w) arrays; along axis 0 the rows either side
+    of the block are read too.  Central difference ``(a[i+1] - a[i-1]) / 2``
+    where both neighbours are valid, one-sided where one is, NaN where none
+    is (or the pixel is invalid).  Each is one correctly rounded subtraction
+    (halved exactly), so float32 tables give what float64 arithmetic rounded
+    to float32 gives.
+    """
+    h = a.shape[0]
+    if axis == 0:
+        a0, a1 = max(0, lo - 1), min(h, hi + 1)
+        blk, okb = a[a0:a1], ok[a0:a1]
+        top, bot = lo - a0, a1 - hi          # halo rows read (0 at the image's own edge)
+    else:
+        blk, okb = a[lo:hi].T, ok[lo:hi].T   # the same code along the columns
+        top = bot = 0
+    n = blk.shape[0]
+    out = np.empty(blk.shape, blk.dtype)
+    if n >= 3:
+        out[1:-1] = (blk[2:] - blk[:-2]) * 0.5
+        both = np.zeros(blk.shape, bool)
+        both[1:-1] = okb[2:] & okb[:-2]
+    else:
+        both = np.zeros(blk.shape, bool)
+    fix = np.flatnonzero(okb & ~both)        # valid pixels without two valid neighbours (few: edges of the valid region)
+    if fix.size:
+        i, j = np.divmod(fix, blk.shape[1])
+        up = np.minimum(i + 1, n - 1)
+        dn = np.maximum(i - 1, 0)
+        okr = (i + 1 < n) & okb[up, j]
+        okl = (i > 0) & okb[dn, j]
+        out[i, j] = np.where(okr, blk[up, j] - blk[i, j], np.where(okl, blk[i, j] - blk[dn, j], np.nan))
+    out = np.where(okb, out, np.nan)
+    out = out[top:n - bot]
+    return out if axis == 0 else out.T
 
 
 def map_jacobian(map_x, map_y, valid=None) -> np.ndarray:
@@ -107,7 +202,8 @@ def map_jacobian(map_x, map_y, valid=None) -> np.ndarray:
     Parameters
     ----------
     map_x, map_y : (h, w) arrays
-        Source pixel coordinates of every output pixel.
+        Source pixel coordinates of every output pixel (float32 tables are
+        differenced in float32, others in float64).
     valid : (h, w) bool, optional
         Pixels whose map entries count (default: where both are finite).
 
@@ -116,15 +212,26 @@ def map_jacobian(map_x, map_y, valid=None) -> np.ndarray:
     (h, w, 2, 2) float32
         Source pixels per output pixel: central differences over one output
         pixel where both neighbours are valid, one-sided where only one is,
-        NaN where none is (or the pixel itself is invalid).
+        NaN where none is (or the pixel itself is invalid).  Computed over
+        row blocks on :data:`THREADS` threads.
     """
+    mx, my = np.asarray(map_x), np.asarray(map_y)
+    if mx.dtype != np.float32 or my.dtype != np.float32:
+        mx, my = mx.astype(np.float64), my.astype(np.float64)
     if valid is None:
-        valid = np.isfinite(map_x) & np.isfinite(map_y)
-    J = np.empty(np.shape(map_x) + (2, 2), np.float32)
-    J[..., 0, 0] = _diff_axis(np.asarray(map_x), valid, 1)
-    J[..., 0, 1] = _diff_axis(np.asarray(map_x), valid, 0)
-    J[..., 1, 0] = _diff_axis(np.asarray(map_y), valid, 1)
-    J[..., 1, 1] = _diff_axis(np.asarray(map_y), valid, 0)
+        valid = np.isfinite(mx) & np.isfinite(my)
+    valid = np.asarray(valid, bool)
+    h, w = mx.shape
+    J = np.empty((h, w, 2, 2), np.float32)
+    rows = max(1, CHUNK_PIXELS // max(1, w))
+
+    def block(lo):
+        hi = min(h, lo + rows)
+        for i, a in enumerate((mx, my)):
+            for j, axis in enumerate((1, 0)):
+                J[lo:hi, :, i, j] = _diff_rows(a, valid, lo, hi, axis)
+
+    parallel(block, range(0, h, rows))
     return J
 
 
@@ -175,11 +282,44 @@ def clear_cache():
         _CACHE.clear()
 
 
-def build_map(lens, view: View, *, rows_per_chunk: int = 256) -> Map:
+def exact_map(lens, view: View, *, rows_per_chunk: int = 256):
+    """The float64 reference of :func:`build_map`: ``(map_x, map_y, valid)`` through :func:`source_positions`.
+
+    Every output pixel goes through ``view.rays_at`` and ``lens.project`` in
+    float64; ``map_x, map_y`` are float64 (NaN where not valid).  Not cached;
+    for tests and benchmarks (it is what :func:`build_map` computed before it
+    went to float32).
+    """
+    w, h = view.size
+    mx = np.empty((h, w))
+    my = np.empty((h, w))
+    ok = np.empty((h, w), bool)
+    us = np.arange(w, dtype=np.float64)
+    for r0 in range(0, h, rows_per_chunk):
+        r1 = min(h, r0 + rows_per_chunk)
+        u, v = np.meshgrid(us, np.arange(r0, r1, dtype=np.float64))
+        mx[r0:r1], my[r0:r1], ok[r0:r1] = source_positions(lens, view, u, v)
+    return mx, my, ok
+
+
+def build_map(lens, view: View) -> Map:
     """The remap table of ``view`` on ``lens`` (cached per ``(lens.to_dict(), view.to_dict())``).
 
-    Vectorised over row blocks of ``rows_per_chunk`` rows (bounds the float64
-    temporaries).  See the module docstring for validity and :data:`INVALID`.
+    Computed in float32 (:func:`_map_rows`) over blocks of about
+    :data:`CHUNK_PIXELS` pixels on :data:`THREADS` threads, through the
+    view's one ray formula (``View.local_rays_xp``) and the lens's one
+    projection formula (``LensModel._project``).  Measured against the
+    float64 reference (:func:`exact_map`): entries within :data:`MAP_ACCURACY`
+    times the larger source side (6e-4 px for a 2048^2 image; measured
+    3.3e-4), and ``valid`` equal to the
+    float64 test pixel for pixel (pixels near the FOV limit or the image
+    rectangle are decided, and their entries computed, in float64).  See the
+    module docstring for validity and :data:`INVALID`.
+
+    Raises
+    ------
+    UsageError
+        When the map would not fit in the memory available (:func:`check_memory`).
     """
     key = cache_key(lens, view)
     with _LOCK:
@@ -188,23 +328,82 @@ def build_map(lens, view: View, *, rows_per_chunk: int = 256) -> Map:
             _CACHE.move_to_end(key)
             return m
     w, h = view.size
+    check_memory(w * h * MAP_BYTES_PER_PIXEL, f"the {w}x{h} map")
     map_x = np.empty((h, w), np.float32)
     map_y = np.empty((h, w), np.float32)
     valid = np.empty((h, w), bool)
-    us = np.arange(w, dtype=np.float64)
-    for r0 in range(0, h, rows_per_chunk):
-        r1 = min(h, r0 + rows_per_chunk)
-        u, v = np.meshgrid(us, np.arange(r0, r1, dtype=np.float64))
-        x, y, ok = source_positions(lens, view, u, v)
-        map_x[r0:r1] = np.where(ok, x, INVALID)
-        map_y[r0:r1] = np.where(ok, y, INVALID)
-        valid[r0:r1] = ok
+    rows = max(1, CHUNK_PIXELS // w)
+    parallel(lambda r0: _map_rows(lens, view, r0, min(h, r0 + rows), map_x, map_y, valid), range(0, h, rows))
     m = Map(map_x, map_y, valid, tuple(lens.image_size), key)
     with _LOCK:
         _CACHE[key] = m
         while len(_CACHE) > CACHE_SIZE:
             _CACHE.popitem(last=False)
     return m
+
+
+def _rotated(view: View, x, y, z):
+    """Camera-frame components of view-frame rays (float32 where the inputs are)."""
+    R = view.R
+    if np.array_equal(R, np.eye(3)):
+        return x, y, z
+    r = [[float(R[i, j]) for j in range(3)] for i in range(3)]   # Python floats keep float32 arrays float32
+    return tuple(r[i][0] * x + r[i][1] * y + r[i][2] * z for i in range(3))
+
+
+def _map_rows(lens, view: View, r0, r1, map_x, map_y, valid):
+    """Rows ``r0:r1`` of a map, in float32, written into ``map_x, map_y, valid``.
+
+    Rays from ``view.local_rays_xp`` on float32 coordinates broadcast as a
+    row ``(1, w)`` and a column ``(n, 1)`` (so a separable view evaluates its
+    trigonometry per row and per column only), turned to the camera frame,
+    then ``lens._project`` on all of them at once (its rays arrive as
+    contiguous columns).  Field of view: ``z >= cos(fov / 2)``.  Pixels
+    within :data:`_BAND_Z` of that limit or :data:`_BAND_PX` of the image
+    rectangle are computed again by :func:`source_positions` (float64), so
+    ``valid`` is the float64 decision (a pixel whose float32 position is not
+    finite is invalid; the lens's own domain test, where it is not the FOV,
+    is the float32 one).
+    """
+    w = view.size[0]
+    n = r1 - r0
+    sw, sh = lens.image_size
+    u = np.arange(w, dtype=np.float32)[None, :]
+    v = np.arange(r0, r1, dtype=np.float32)[:, None]
+    with np.errstate(all="ignore"):
+        x, y, z = _rotated(view, *view.local_rays_xp(NumpyOps, u, v))
+        d = np.empty((3, n, w), np.float32)
+        d[0], d[1], d[2] = x, y, z
+        d = d.reshape(3, n * w)
+        cos_t = np.float32(math.cos(min(math.pi, lens.theta_max * (1 + 1e-12))))
+        zc = d[2]
+        inside = zc >= cos_t
+        if np.count_nonzero(inside) * 2 >= inside.size:   # cheaper to project every ray than to gather
+            px, lok = lens._project(d.T)
+            mx = np.asarray(px[:, 0], np.float32)
+            my = np.asarray(px[:, 1], np.float32)
+        else:   # only the rays inside the FOV
+            mx = np.full(n * w, np.nan, np.float32)
+            my = np.full(n * w, np.nan, np.float32)
+            lok = np.zeros(n * w, bool)
+            if inside.any():
+                px, lok[inside] = lens._project(np.ascontiguousarray(d[:, inside]).T)
+                mx[inside], my[inside] = px[:, 0], px[:, 1]
+        # inside the rectangle [-0.5, sw - 0.5] x [-0.5, sh - 0.5]: |x - centre| <= half side
+        tx = np.abs(mx - np.float32((sw - 1) / 2))
+        ty = np.abs(my - np.float32((sh - 1) / 2))
+        ok = inside & np.asarray(lok, bool) & (tx <= np.float32(sw / 2)) & (ty <= np.float32(sh / 2))
+        band = np.abs(zc - cos_t) <= _BAND_Z
+        band |= np.abs(tx - np.float32(sw / 2)) <= _BAND_PX
+        band |= np.abs(ty - np.float32(sh / 2)) <= _BAND_PX
+    idx = np.flatnonzero(band)
+    if idx.size:
+        ex, ey, eok = source_positions(lens, view, (idx % w).astype(np.float64), (r0 + idx // w).astype(np.float64))
+        mx[idx], my[idx], ok[idx] = ex, ey, eok
+    bad = np.float32(INVALID)
+    map_x[r0:r1] = np.where(ok, mx, bad).reshape(n, w)
+    map_y[r0:r1] = np.where(ok, my, bad).reshape(n, w)
+    valid[r0:r1] = ok.reshape(n, w)
 
 
 def magnification(lens, view: View) -> np.ndarray:
@@ -345,6 +544,6 @@ def view_at_scale(lens, kind: str, scale: float, aspect: float | None = None, **
     return make_view(kind, w, h, **view_kwargs)
 
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "magnification_from_jacobian",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "exact_map", "set_threads", "check_memory", "map_jacobian", "magnification_from_jacobian",
            "magnification", "jacobian_at", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache", "cache_key"]
