@@ -12,6 +12,21 @@ Methods (:data:`METHODS`):
   (``cv2.convertMaps(..., CV_16SC2)``: positions quantised to 1/32 px, what
   ``cv2.fisheye.undistortImage`` uses).  ``nearest_fixed`` rounds to the
   nearest pixel as ``nearest`` does.
+* ``prefilter`` — antialiased at bilinear's per-frame cost: each pixel is one
+  bilinear sample of the source, or of a Gaussian-prefiltered copy of it
+  where the map shrinks the image (:func:`prefilter_plan`): the copy whose
+  blur is the largest at most half an output pixel (``sigma <= rho / 2``,
+  ``rho`` the RMS of the Jacobian's two column lengths), from a ladder of
+  copies about a half-octave apart (sigma 0.71, 0.96, 1.50, 1.98, 3.0, 4.0,
+  ... source px; each level box-averaged from the one below, then blurred
+  once, so a copy's samples are at least 0.7 sigma apart and bilinear reads
+  it without the level-to-level jumps of trilinear mip-mapping).  Only the
+  parts of the copies some pixel samples are made, per frame; pixels with
+  ``rho < 1.41`` read the source itself, so a map that nowhere shrinks the
+  image by more than that costs one remap and gives ``bilinear`` bit for bit.
+  Measured at 0.25x on the analytic checkered room (tests/test_prefilter.py):
+  PSNR 22.5 dB against bilinear's 22.1 and mipmap's 16.2; flicker of a
+  sub-pixel pan 0.27 against mipmap's 0.30 and bilinear's 0.79.
 * ``mipmap`` — antialiased trilinear mip-mapping (Williams 1983) whose
   footprint follows the map's local Jacobian: a Gaussian pyramid
   (``cv2.pyrDown``; level k pixel i sits at source ``2**k * i``), a
@@ -48,21 +63,22 @@ quantised kernel tables; ``lanczos4`` output is identical to
 from __future__ import annotations
 
 import math
+import threading
 
 import cv2
 import numpy as np
 
 from core.errors import UsageError
 from core.views import View
-from correction.maps import INVALID, Map, build_map, source_positions, view_at_scale
+from correction.maps import CHUNK_PIXELS, INVALID, Map, build_map, parallel, source_positions, view_at_scale
 
 _CV_INTERP = {"nearest": cv2.INTER_NEAREST, "bilinear": cv2.INTER_LINEAR,
               "bicubic": cv2.INTER_CUBIC, "lanczos4": cv2.INTER_LANCZOS4}
 
 #: every method name accepted by :func:`correct`
-METHODS = (*_CV_INTERP, *(f"{k}_fixed" for k in _CV_INTERP), "mipmap", "aniso", "supersample")
+METHODS = (*_CV_INTERP, *(f"{k}_fixed" for k in _CV_INTERP), "prefilter", "mipmap", "aniso", "supersample")
 #: the antialiased methods (filter footprint follows the local Jacobian)
-ANTIALIASED = ("mipmap", "aniso")
+ANTIALIASED = ("prefilter", "mipmap", "aniso")
 
 _PAD = 2  # atlas tile padding (px) holding the fill value
 _ROW = 4096  # row length of compact (sparse) maps
@@ -418,6 +434,265 @@ def _apply_mipmap(img, m, border, lod_bias=0.0, sparse=None):
     return a
 
 
+# -- prefilter: one remap of per-pixel-chosen Gaussian-prefiltered copies ------------
+#: the two blur kernels of each pyramid level (ksize, sigma of cv2.GaussianBlur): about
+#: [1 2 1] / 4 and a 5-tap Gaussian, so the ladder of blurs steps by about sqrt(2)
+PREFILTER_KERNELS = ((3, 0.85), (5, 1.0))
+#: ``prefilter`` samples the most blurred copy whose Gaussian sigma is at most this
+#: fraction of the pixel's footprint (source px per output px): half an output pixel
+PREFILTER_SIGMA = 0.5
+_FRAME = 2   # fill frame (px) between atlas tiles
+
+
+def _kernel_var(ksize, sigma):
+    k = cv2.getGaussianKernel(ksize, sigma).ravel()
+    x = np.arange(ksize) - (ksize - 1) / 2
+    return float(np.sum(k * x * x))
+
+
+def prefilter_ladder(src_size, levels: int | None = None):
+    """The blurred copies ``prefilter`` may sample: ``[(level, kernel index, sigma)]``, sigma increasing.
+
+    Level ``j`` is the source box-averaged over ``2**j x 2**j`` pixels
+    (``cv2.resize(..., INTER_AREA)`` halving ``j`` times, odd last rows and
+    columns dropped: its pixel ``i`` covers source ``[2**j i, 2**j (i + 1))``);
+    a copy is that level blurred by one of :data:`PREFILTER_KERNELS`.  Its
+    ``sigma`` (source px) is exact for the filter applied: ``sqrt((4**j - 1) / 12
+    + 4**j var(kernel))``.  Sigmas: 0.71, 0.96, 1.50, 1.98, 3.04, 3.99, ...
+    Levels stop where a side would fall below 2 px.
+    """
+    w, h = src_size
+    out = []
+    j = 0
+    while (w >> j) >= 2 and (h >> j) >= 2 and (levels is None or j < levels):
+        s2 = 4.0 ** j
+        for k, (ks, sg) in enumerate(PREFILTER_KERNELS):
+            out.append((j, k, math.sqrt((s2 - 1) / 12 + s2 * _kernel_var(ks, sg))))
+        j += 1
+    return out
+
+
+def footprint_rms(m: Map) -> np.ndarray:
+    """``sqrt((|J_u|^2 + |J_v|^2) / 2)`` (h, w) float32: the RMS of the Jacobian's two column lengths.
+
+    Source px per output px: ``rho`` for an isotropic map, between the
+    geometric mean and the larger column where the footprint is anisotropic.
+    NaN where the Jacobian is unknown.
+    """
+    J = m.jacobian()
+    h, w = J.shape[:2]
+    out = np.empty((h, w), np.float32)
+    rows = max(1, CHUNK_PIXELS // max(1, w))
+
+    def block(lo):
+        b = J[lo:lo + rows].reshape(-1, 4)
+        out[lo:lo + rows] = np.sqrt(np.float32(0.5) * np.einsum("ij,ij->i", b, b)).reshape(-1, w)
+
+    parallel(block, range(0, h, rows))
+    return out
+
+
+def _shelf_pack(sizes, width):
+    """Origins ``[(x, y)]`` of rectangles ``[(w, h)]`` in shelves of ``width``, with a :data:`_FRAME` border
+    around each (the atlas edges included); returns the origins and the atlas height."""
+    order = sorted(range(len(sizes)), key=lambda i: -sizes[i][1])
+    pos = [None] * len(sizes)
+    x = y = _FRAME
+    shelf = 0
+    for i in order:
+        w, h = sizes[i]
+        if x > _FRAME and x + w + _FRAME > width:
+            x, y, shelf = _FRAME, y + shelf + _FRAME, 0
+        pos[i] = (x, y)
+        x += w + _FRAME
+        shelf = max(shelf, h)
+    return pos, y + shelf + _FRAME
+
+
+#: rows per block when finding the bands of output rows that sample a blurred copy
+_BAND_ROWS = 32
+
+
+def prefilter_plan(m: Map, lod_bias: float = 0.0) -> dict:
+    """Sampling plan of ``prefilter`` for map ``m`` (cached per ``lod_bias``); see :func:`_apply_prefilter`.
+
+    Per valid pixel the copy (:func:`prefilter_ladder`) with the largest
+    ``sigma <= PREFILTER_SIGMA * rho * 2**lod_bias`` (``rho`` =
+    :func:`footprint_rms`), or the source itself where none qualifies.  Only
+    the part of each copy that some pixel samples is made (its bounding box,
+    in level pixels), and only the part of each level those need; the
+    copies are packed into one atlas, each framed by the fill value.
+
+    Returns a dict: ``share`` (fraction of valid pixels that sample a copy),
+    ``map_x, map_y`` (the map with those pixels set to :data:`INVALID`: the
+    first remap, of the source itself), ``tiles`` (``[(level, kernel, sigma,
+    (x0, x1, y0, y1) box in level px, (X, Y) atlas origin of the box)]``),
+    ``levels`` (``{j: box of level j needed}``), ``atlas_size`` ``(W, H)``
+    (None when no pixel needs a copy: ``prefilter`` is then ``bilinear``),
+    and ``bands``: ``[(r0, r1, ax, ay)]``, the output rows that sample the
+    atlas and their atlas coordinates (:data:`INVALID` elsewhere).
+    """
+    key = ("prefilter", float(lod_bias))
+    if key in m.extras:
+        return m.extras[key]
+    sw, sh = m.lens_size
+    ladder = prefilter_ladder(m.lens_size)
+    sig = np.array([t[2] for t in ladder], np.float32) / np.float32(PREFILTER_SIGMA * 2.0 ** lod_bias)
+    rho = footprint_rms(m)
+    sel = np.empty(m.shape, np.int16)                                    # -1: the source itself
+    rows = max(1, CHUNK_PIXELS // max(1, m.shape[1]))
+
+    def block(lo):
+        r = rho[lo:lo + rows]
+        sel[lo:lo + rows] = -1
+        with np.errstate(invalid="ignore"):
+            big = (r >= sig[0]) & m.valid[lo:lo + rows]                  # NaN footprints stay -1
+        if big.any():
+            sel[lo:lo + rows][big] = np.searchsorted(sig, r[big], side="right") - 1
+
+    parallel(block, range(0, m.shape[0], rows))
+    plan = {"tiles": [], "levels": {}, "atlas_size": None, "bands": [], "map_x": m.map_x, "map_y": m.map_y,
+            "lock": threading.Lock()}
+    use = sel >= 0
+    plan["share"] = float(np.count_nonzero(use)) / max(1, int(m.valid.sum()))
+    if not use.any():
+        m.extras[key] = plan
+        return plan
+    s_px = np.exp2(-np.array([t[0] for t in ladder], np.float64))          # level px per source px
+    boxes = []
+    tx = ty = None
+    idx = np.flatnonzero(use)
+    t_of = sel.ravel()[idx]
+    sc = s_px[t_of]
+    tx = (m.map_x.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5     # position in the copy's level
+    ty = (m.map_y.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5
+    for t in np.unique(t_of):
+        j, k, s = ladder[t]
+        on = t_of == t
+        box = (max(0, int(np.floor(tx[on].min()))), min(sw >> j, int(np.floor(tx[on].max())) + 2),
+               max(0, int(np.floor(ty[on].min()))), min(sh >> j, int(np.floor(ty[on].max())) + 2))
+        boxes.append((int(t), j, k, s, box))
+    # the part of each level the copies need (their boxes widened by the kernel radius), and of
+    # the level below for the box average; level 0 is the source itself
+    need = {}
+    for t, j, k, s, (x0, x1, y0, y1) in boxes:
+        r = PREFILTER_KERNELS[k][0] // 2
+        need[j] = _union(need.get(j), (x0 - r, x1 + r, y0 - r, y1 + r), (sw >> j, sh >> j))
+    for j in range(max(need), 0, -1):
+        x0, x1, y0, y1 = need[j]
+        need[j - 1] = _union(need.get(j - 1), (2 * x0, 2 * x1, 2 * y0, 2 * y1), (sw >> (j - 1), sh >> (j - 1)))
+    sizes = [(b[1] - b[0], b[3] - b[2]) for *_, b in boxes]
+    width = max(sw, max(w for w, _ in sizes) + 2 * _FRAME)
+    pos, height = _shelf_pack(sizes, width)
+    origin_x = np.zeros(len(ladder))
+    origin_y = np.zeros(len(ladder))
+    for (t, j, k, s, box), (X, Y) in zip(boxes, pos):
+        origin_x[t], origin_y[t] = X - box[0], Y - box[2]
+        plan["tiles"].append((j, k, s, box, (X, Y)))
+    if max(width, height) >= MAX_SIDE:
+        raise UsageError(f"the prefilter atlas of a {sw}x{sh} image is {width}x{height}, above cv2.remap's "
+                         f"{MAX_SIDE} px limit")
+    h, w = m.shape
+    ax = np.full(h * w, INVALID, np.float32)
+    ay = np.full(h * w, INVALID, np.float32)
+    ax[idx] = origin_x[t_of] + tx
+    ay[idx] = origin_y[t_of] + ty
+    ax, ay = ax.reshape(h, w), ay.reshape(h, w)
+    first_x, first_y = m.map_x.copy(), m.map_y.copy()
+    first_x[use] = INVALID
+    first_y[use] = INVALID
+    rows = use.any(axis=1)
+    blocks = np.flatnonzero(np.add.reduceat(rows, np.arange(0, h, _BAND_ROWS)))   # blocks of rows with copies
+    for b in blocks:
+        r0, r1 = b * _BAND_ROWS, min(h, (b + 1) * _BAND_ROWS)
+        if plan["bands"] and plan["bands"][-1][1] == r0:
+            r0 = plan["bands"].pop()[0]
+        plan["bands"].append((r0, r1, None, None))
+    plan["bands"] = [(r0, r1, ax[r0:r1], ay[r0:r1]) for r0, r1, _, _ in plan["bands"]]
+    plan.update(levels=need, atlas_size=(width, height), map_x=first_x, map_y=first_y)
+    m.extras[key] = plan
+    return plan
+
+
+def _union(a, b, size):
+    """Bounding box of boxes ``a`` (or None) and ``b`` ``(x0, x1, y0, y1)``, clipped to ``size`` (w, h)."""
+    if a is not None:
+        b = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
+    return (max(0, b[0]), min(size[0], b[1]), max(0, b[2]), min(size[1], b[3]))
+
+
+def _prefilter_atlas(plan, img, border):
+    """The atlas buffer of ``plan`` for images like ``img`` (made once per shape, dtype and fill)."""
+    key = (img.shape[2:], img.dtype.str, border)
+    atl = plan.setdefault("atlases", {})
+    if key not in atl:
+        W, H = plan["atlas_size"]
+        buf = np.empty((H, W) + img.shape[2:], img.dtype)
+        buf[...] = _fill_pixel(border, 1 if img.ndim == 2 else img.shape[2], img.dtype)
+        atl.clear()            # one buffer per plan: a new kind of image replaces the last
+        atl[key] = buf
+    return atl[key]
+
+
+def _remap_into(src, mx, my, dst):
+    """Bilinear ``cv2.remap`` into ``dst`` with a transparent border: pixels whose 2x2 footprint is not
+    inside ``src`` (e.g. :data:`INVALID` entries) keep their value."""
+    nch = 1 if src.ndim == 2 else src.shape[2]
+    if nch in (1, 3, 4):
+        cv2.remap(src, mx, my, cv2.INTER_LINEAR, dst=dst, borderMode=cv2.BORDER_TRANSPARENT)
+        return
+    for c in range(nch):
+        d = np.ascontiguousarray(dst[..., c])
+        cv2.remap(np.ascontiguousarray(src[..., c]), mx, my, cv2.INTER_LINEAR, dst=d,
+                  borderMode=cv2.BORDER_TRANSPARENT)
+        dst[..., c] = d
+
+
+def _apply_prefilter(img, m, border, lod_bias=0.0):
+    """``prefilter``: bilinear ``cv2.remap`` of the source and, where the footprint asks for it, of a
+    Gaussian-blurred copy (:func:`prefilter_plan`).
+
+    Per frame: each level's needed box is box-averaged from the one below
+    (``cv2.resize`` INTER_AREA), each copy's box blurred from its level
+    (``cv2.GaussianBlur``, reflected only at the level's own edges) into its
+    place in the atlas, the copies on the map's threads; then one remap of
+    the source itself for the pixels that need no copy, and one of the atlas
+    over the bands of rows that do (into the same output, border
+    transparent).  Every pixel comes from exactly one bilinear sample.
+    Where no pixel needs a copy (every footprint below ``2 * 0.71`` source px)
+    it is ``bilinear`` exactly, at its cost.
+    """
+    plan = prefilter_plan(m, lod_bias)
+    out = _remap(img, plan["map_x"], plan["map_y"], cv2.INTER_LINEAR, border)
+    if plan["atlas_size"] is None:
+        return out
+    sw, sh = m.lens_size
+    with plan["lock"]:
+        atlas = _prefilter_atlas(plan, img, border)
+        levels = {0: (img, (0, sw, 0, sh))}
+        for j in range(1, max(plan["levels"]) + 1):
+            x0, x1, y0, y1 = plan["levels"][j]
+            lo, (px0, _, py0, _) = levels[j - 1]
+            src = lo[2 * y0 - py0:2 * y1 - py0, 2 * x0 - px0:2 * x1 - px0]
+            levels[j] = (cv2.resize(src, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA), (x0, x1, y0, y1))
+
+        def tile(entry):
+            j, k, _, (x0, x1, y0, y1), (X, Y) = entry
+            lv, (lx0, lx1, ly0, ly1) = levels[j]
+            ks, sg = PREFILTER_KERNELS[k]
+            r = ks // 2
+            ex0, ex1, ey0, ey1 = max(lx0, x0 - r), min(lx1, x1 + r), max(ly0, y0 - r), min(ly1, y1 + r)
+            part = lv[ey0 - ly0:ey1 - ly0, ex0 - lx0:ex1 - lx0]
+            blurred = cv2.GaussianBlur(part, (ks, ks), sg, borderType=cv2.BORDER_REFLECT_101)
+            atlas[Y:Y + y1 - y0, X:X + x1 - x0] = blurred[y0 - ey0:y1 - ey0, x0 - ex0:x1 - ex0].reshape(
+                (y1 - y0, x1 - x0) + img.shape[2:])
+
+        parallel(tile, plan["tiles"])
+        for r0, r1, ax, ay in plan["bands"]:
+            _remap_into(atlas, ax, ay, out[r0:r1])
+    return out
+
+
 def supersample_n(m: Map) -> int:
     """Default sub-pixel grid size of ``supersample`` for map ``m``."""
     rho = footprint(m)[m.valid]
@@ -479,6 +754,8 @@ def apply_map(img, m: Map, method: str = "bilinear", fill=0, *, lens=None, view=
         return _remap(img, m.map_x, m.map_y, _CV_INTERP[method], border)
     if method.endswith("_fixed"):
         return _apply_fixed(img, m, _CV_INTERP[method[:-6]], border)
+    if method == "prefilter":
+        return _apply_prefilter(img, m, border, lod_bias)
     if method == "mipmap":
         return _apply_mipmap(img, m, border, lod_bias)
     if method == "aniso":
@@ -568,4 +845,5 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
 
 
 __all__ = ["METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "mip_plan",
+           "prefilter_plan", "prefilter_ladder", "footprint_rms",
            "footprint", "ellipse", "aniso_taps", "aniso_plan", "supersample_n", "build_atlas"]
