@@ -24,17 +24,26 @@ COMMANDS = [
 ]
 
 
+#: the command names each module registers, so that ``python -m harness CMD`` imports only
+#: CMD's module (the others pull in scipy, the solvers, the renderer: half a second)
+COMMAND_MODULES = {"lens": "harness.cli.lens", "render": "harness.cli.render",
+                   "calibrate": "harness.cli.calibrate", "correct": "harness.cli.correct",
+                   "run": "harness.cli.run", "report": "harness.cli.run", "check": "harness.cli.run"}
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage too; keep it short)
         self.exit(2, f"error: {self.prog}: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser: every subcommand, or only ``command``'s module when it is known."""
     p = _Parser(prog="python -m harness",
                 description="Fisheye correction measured against ground truth: render fisheye "
                             "images with exact truth, recover the lens, correct, measure, report.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for modname in COMMANDS:
+    only = COMMAND_MODULES.get(command)
+    for modname in COMMANDS if only is None else [only]:
         try:
             mod = importlib.import_module(modname)
         except ModuleNotFoundError as e:
@@ -46,7 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
