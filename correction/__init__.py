@@ -11,13 +11,16 @@
 sweep and the harness's tasks all call it).
 
 * :mod:`.maps` — :func:`build_map` (float32 remap tables + validity, cached
-  per (lens, view)), the map Jacobian (:func:`map_jacobian`,
+  per (lens, view), float32 on threads; :func:`exact_map` its float64
+  reference), the map Jacobian (:func:`map_jacobian`,
   :func:`jacobian_at`), :func:`magnification` (where the **output scale**
   is defined), :func:`view_at_scale`, :func:`make_view`.
 * :mod:`.methods` — :data:`METHODS` and :func:`correct`: cv2.remap's four
   interpolators with float32 maps and with fixed-point maps (``*_fixed``),
-  the antialiased ``mipmap`` whose footprint follows the map's Jacobian, and
-  the brute-force ``supersample`` reference.
+  the antialiased ``prefilter`` (one bilinear sample per pixel of a
+  Gaussian-prefiltered copy chosen by the map's Jacobian), ``mipmap`` and
+  ``aniso``, and the brute-force ``supersample`` reference;
+  :func:`check_output` refuses outputs too large for cv2.remap or memory.
 * :mod:`.synthetic` — the procedural renderer: exact fisheye images and
   reference views of radiance over ray directions (tests and the analytic
   sweep cases, without Mitsuba).
@@ -28,6 +31,7 @@ from correction.maps import (
            Map,
            build_map,
            centre_magnification,
+           exact_map,
            clear_cache,
            jacobian_at,
            magnification,
@@ -38,10 +42,21 @@ from correction.maps import (
            source_positions,
            view_at_scale,
 )
-from correction.methods import ANTIALIASED, METHODS, apply_map, correct, fixed_maps, footprint, mip_plan, prepare_image
+from correction.methods import (
+           ANTIALIASED,
+           METHODS,
+           apply_map,
+           check_output,
+           correct,
+           fixed_maps,
+           footprint,
+           mip_plan,
+           prefilter_plan,
+           prepare_image,
+)
 
 __all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "jacobian_at", "magnification_from_jacobian",
            "magnification", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache",
            "METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "footprint",
-           "mip_plan"]
+           "mip_plan", "prefilter_plan", "check_output", "exact_map"]

@@ -276,6 +276,12 @@ _CACHE: "OrderedDict[str, Map]" = OrderedDict()
 _LOCK = threading.Lock()
 
 
+def is_cached(lens, view: View) -> bool:
+    """Whether :func:`build_map` holds the map of ``(lens, view)`` already."""
+    with _LOCK:
+        return cache_key(lens, view) in _CACHE
+
+
 def clear_cache():
     """Drop every cached map."""
     with _LOCK:
@@ -544,6 +550,6 @@ def view_at_scale(lens, kind: str, scale: float, aspect: float | None = None, **
     return make_view(kind, w, h, **view_kwargs)
 
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "exact_map", "set_threads", "check_memory", "map_jacobian", "magnification_from_jacobian",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "exact_map", "is_cached", "set_threads", "check_memory", "map_jacobian", "magnification_from_jacobian",
            "magnification", "jacobian_at", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache", "cache_key"]

@@ -70,7 +70,18 @@ import numpy as np
 
 from core.errors import UsageError
 from core.views import View
-from correction.maps import CHUNK_PIXELS, INVALID, Map, build_map, parallel, source_positions, view_at_scale
+from correction.maps import (
+    CHUNK_PIXELS,
+    INVALID,
+    MAP_BYTES_PER_PIXEL,
+    Map,
+    build_map,
+    check_memory,
+    is_cached,
+    parallel,
+    source_positions,
+    view_at_scale,
+)
 
 _CV_INTERP = {"nearest": cv2.INTER_NEAREST, "bilinear": cv2.INTER_LINEAR,
               "bicubic": cv2.INTER_CUBIC, "lanczos4": cv2.INTER_LANCZOS4}
@@ -765,6 +776,29 @@ def apply_map(img, m: Map, method: str = "bilinear", fill=0, *, lens=None, view=
     return _apply_supersample(img, lens, view, m, border, supersample)
 
 
+#: bytes per output pixel a method keeps beside the map and the output (its plan, the Jacobian),
+#: an upper estimate for :func:`check_output`
+PLAN_BYTES_PER_PIXEL = {"prefilter": 16 + 4 + 2 + 16, "mipmap": 16 + 4 + 24, "aniso": 16 + 4 + 12 + 40,
+                        "supersample": 16 + 4 + 16}
+
+
+def check_output(view: View, image_shape, dtype, method: str = "bilinear"):
+    """Refuse, in one line, an output ``cv2.remap`` cannot make or that would not fit in memory.
+
+    Called by :func:`correct` before the map is built: sides must be below
+    :data:`MAX_SIDE`; the map (9 bytes per pixel), the output and the
+    method's plan (:data:`PLAN_BYTES_PER_PIXEL`) must fit in the memory
+    available now (:func:`correction.maps.check_memory`).
+    """
+    w, h = view.size
+    if max(w, h) >= MAX_SIDE:
+        raise UsageError(f"a {w}x{h} output: cv2.remap handles sides below {MAX_SIDE} px")
+    shape = tuple(image_shape)
+    nch = 1 if len(shape) == 2 else int(np.prod(shape[2:]))
+    per_px = MAP_BYTES_PER_PIXEL + nch * np.dtype(dtype).itemsize + PLAN_BYTES_PER_PIXEL.get(method, 4)
+    check_memory(w * h * per_px, f"a {w}x{h} {method} output")
+
+
 def correct(image, lens, view: View | None = None, method: str = "bilinear", fill=0, grey: bool = False, *,
             kind: str | None = None, scale: float | None = None, aspect: float | None = None,
             lod_bias: float = 0.0, supersample: int | None = None, taps: int | None = None, **view_kwargs):
@@ -822,8 +856,9 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
     ------
     UsageError
         An unknown method, an image that does not match the lens, both
-        ``view`` and a kind / scale / extent, or a scale
-        :func:`view_at_scale` rejects.
+        ``view`` and a kind / scale / extent, a scale
+        :func:`view_at_scale` rejects, or an output :func:`check_output`
+        refuses (too large for cv2.remap or for the memory available).
 
     Examples
     --------
@@ -838,6 +873,8 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
     elif kind is not None or scale is not None or aspect is not None or view_kwargs:
         raise UsageError("give a view or its kind / scale / extent, not both")
     img = prepare_image(image, lens, grey)
+    if not is_cached(lens, view):     # a sequence's later frames reuse the map: checked once
+        check_output(view, img.shape, img.dtype, method)
     m = build_map(lens, view)
     out = apply_map(img, m, method, fill, lens=lens, view=view, lod_bias=lod_bias, supersample=supersample,
                     taps=taps)
@@ -845,5 +882,5 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
 
 
 __all__ = ["METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "mip_plan",
-           "prefilter_plan", "prefilter_ladder", "footprint_rms",
+           "prefilter_plan", "prefilter_ladder", "footprint_rms", "check_output",
            "footprint", "ellipse", "aniso_taps", "aniso_plan", "supersample_n", "build_atlas"]
