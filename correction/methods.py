@@ -571,7 +571,6 @@ def prefilter_plan(m: Map, lod_bias: float = 0.0) -> dict:
         return plan
     s_px = np.exp2(-np.array([t[0] for t in ladder], np.float64))          # level px per source px
     boxes = []
-    tx = ty = None
     idx = np.flatnonzero(use)
     t_of = sel.ravel()[idx]
     sc = s_px[t_of]
@@ -580,8 +579,9 @@ def prefilter_plan(m: Map, lod_bias: float = 0.0) -> dict:
     for t in np.unique(t_of):
         j, k, s = ladder[t]
         on = t_of == t
-        box = (max(0, int(np.floor(tx[on].min()))), min(sw >> j, int(np.floor(tx[on].max())) + 2),
-               max(0, int(np.floor(ty[on].min()))), min(sh >> j, int(np.floor(ty[on].max())) + 2))
+        wj, hj = sw >> j, sh >> j      # (positions past a dropped odd column / row read the fill frame)
+        box = (min(wj - 1, max(0, int(np.floor(tx[on].min())))), min(wj, int(np.floor(tx[on].max())) + 2),
+               min(hj - 1, max(0, int(np.floor(ty[on].min())))), min(hj, int(np.floor(ty[on].max())) + 2))
         boxes.append((int(t), j, k, s, box))
     # the part of each level the copies need (their boxes widened by the kernel radius), and of
     # the level below for the box average; level 0 is the source itself
