@@ -141,9 +141,10 @@ def bench_shrinking(img, m, reps):
         mp = build_map(m, v)
         share = prefilter_plan(mp)["share"]
         med = _interleaved({
-            "bilinear": lambda: cv2.remap(img, mp.map_x, mp.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT),
-            "prefilter": lambda: apply_map(img, mp, "prefilter"), "mipmap": lambda: apply_map(img, mp, "mipmap")},
-            reps)
+            "bilinear": lambda mp=mp: cv2.remap(img, mp.map_x, mp.map_y, cv2.INTER_LINEAR,
+                                                borderMode=cv2.BORDER_CONSTANT),
+            "prefilter": lambda mp=mp: apply_map(img, mp, "prefilter"),
+            "mipmap": lambda mp=mp: apply_map(img, mp, "mipmap")}, reps)
         b = med["bilinear"]
         print(f"{f'{scale}x perspective 120 deg {v.width}^2':34s} {1e3 * b:11.2f} "
               f"{1e3 * med['prefilter']:8.2f} ({b / med['prefilter']:.2f}) {1e3 * med['mipmap']:8.2f} "
