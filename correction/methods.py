@@ -177,9 +177,16 @@ def _apply_fixed(img, m, interp, border):
 def footprint(m: Map) -> np.ndarray:
     """``rho (h, w)``: the larger column length of the map Jacobian (source px per output px); NaN if unknown."""
     J = m.jacobian()
-    a = np.hypot(J[..., 0, 0], J[..., 1, 0])
-    b = np.hypot(J[..., 0, 1], J[..., 1, 1])
-    return np.fmax(a, b)
+    h, w = J.shape[:2]
+    out = np.empty((h, w), np.float32)
+    rows = max(1, CHUNK_PIXELS // max(1, w))
+
+    def block(lo):
+        b = J[lo:lo + rows]
+        out[lo:lo + rows] = np.fmax(np.hypot(b[..., 0, 0], b[..., 1, 0]), np.hypot(b[..., 0, 1], b[..., 1, 1]))
+
+    parallel(block, range(0, h, rows))
+    return out
 
 
 def _atlas_layout(src_w, src_h, K, pad=_PAD):
@@ -215,25 +222,36 @@ def _levels(rho, lod_bias, valid, src_size):
 
 
 def _trilinear_maps(x, y, L, valid, tiles, K):
-    """Atlas maps of the two levels around ``L`` for source positions ``x, y`` (float64) and their weights.
+    """Atlas maps of the two levels around ``L`` for source positions ``x, y`` (float32 maps) and their weights.
 
     Returns ``(ax0, ay0, ax1, ay1, w0, w1)`` float32; level k's pixel i sits at source ``2**k * i``.
+    In float32 over row blocks on the map's threads: each entry is one
+    correctly rounded sum of the tile origin (an integer) and an exact
+    quantity (a float32 position times a power of two, clipped to
+    half-integers), as the float64 sum rounded to float32.
     """
-    L = np.clip(L, 0.0, K)
-    k0 = np.minimum(np.floor(L), K - 1).astype(np.int32)
-    t = (L - k0).astype(np.float32)
-    ox, oy, wk, hk = (np.array([tl[i] for tl in tiles], np.float64) for i in range(4))
+    h, w = x.shape
+    ox, oy, wk, hk = (np.array([tl[i] for tl in tiles], np.float32) for i in range(4))
+    inv = np.exp2(-np.arange(K + 1, dtype=np.float32))
+    out = [np.empty((h, w), np.float32) for _ in range(6)]
+    rows = max(1, CHUNK_PIXELS // max(1, w))
+    bad = np.float32(INVALID)
 
-    def at(k):
-        s = np.exp2(k.astype(np.float64))
-        ax = ox[k] + np.clip(x / s, -0.5, wk[k] - 0.5)
-        ay = oy[k] + np.clip(y / s, -0.5, hk[k] - 0.5)
-        return (np.where(valid, ax, INVALID).astype(np.float32),
-                np.where(valid, ay, INVALID).astype(np.float32))
+    def block(lo):
+        sl = slice(lo, lo + rows)
+        Lb = np.clip(L[sl], 0.0, K)
+        k0 = np.minimum(np.floor(Lb), K - 1).astype(np.int32)
+        t = (Lb - k0).astype(np.float32)
+        vb = valid[sl]
+        for j, k in enumerate((k0, k0 + 1)):
+            s = inv[k]
+            out[2 * j][sl] = np.where(vb, ox[k] + np.clip(x[sl] * s, -0.5, wk[k] - 0.5), bad)
+            out[2 * j + 1][sl] = np.where(vb, oy[k] + np.clip(y[sl] * s, -0.5, hk[k] - 0.5), bad)
+        out[4][sl] = 1.0 - t
+        out[5][sl] = t
 
-    ax0, ay0 = at(k0)
-    ax1, ay1 = at(k0 + 1)
-    return ax0, ay0, ax1, ay1, np.ascontiguousarray(1.0 - t, np.float32), np.ascontiguousarray(t, np.float32)
+    parallel(block, range(0, h, rows))
+    return tuple(out)
 
 
 #: below this fraction of pixels that blend two levels, ``mipmap`` samples the
@@ -259,10 +277,8 @@ def mip_plan(m: Map, lod_bias: float = 0.0, sparse: bool | None = None) -> dict:
     plan = {"K": K}
     if K:
         tiles, size = _atlas_layout(*m.lens_size, K)
-        x = m.map_x.astype(np.float64)
-        y = m.map_y.astype(np.float64)
         names = ("ax0", "ay0", "ax1", "ay1", "w0", "w1")
-        plan.update(zip(names, _trilinear_maps(x, y, L, m.valid, tiles, K)))
+        plan.update(zip(names, _trilinear_maps(m.map_x, m.map_y, L, m.valid, tiles, K)))
         plan["tiles"], plan["atlas_size"] = tiles, size
         blend = (plan["w1"] > 0) & m.valid
         use_sparse = (blend.mean() < SPARSE_BLEND) if sparse is None else bool(sparse)
