@@ -229,10 +229,10 @@ def bench_cli(tmp, pairs, root=ROOT):
     imp = [sys.executable, "-c", "import harness.cli.correct"]
     t = {"opencv script": [], "harness correct": [], "(import harness.cli.correct)": []}
     for cmd in (ocv, har):      # warm the file cache
-        subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=ROOT)
+        subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=root)
     for _ in range(pairs):
         for k, cmd in (("opencv script", ocv), ("harness correct", har), ("(import harness.cli.correct)", imp)):
-            t[k].append(_t(lambda cmd=cmd: subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=ROOT)))
+            t[k].append(_t(lambda cmd=cmd: subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=root)))
     a, b = (cv2.imread(str(tmp / f)).astype(int) for f in ("o_ocv.png", "o_h.png"))
     med = {k: statistics.median(x) for k, x in t.items()}
     ratios = [h / o for h, o in zip(t["harness correct"], t["opencv script"])]
