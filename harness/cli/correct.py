@@ -91,7 +91,7 @@ def register(sub):
                     "'rectangular' image (equirect), a cylindrical panorama or cube-map faces. INPUT is an "
                     "image, a video, a folder of images or a glob ('frames/*.png'); a sequence is corrected "
                     "with one map and written as a video (--out .mp4 .m4v .mov: mp4v, .avi: MJPG, "
-                    ".mkv: lossless FFV1; the frame rate kept) or numbered images (--out out/f_%%05d.png or "
+                    ".mkv: lossless FFV1; the frame rate kept) or numbered images (--out out/f_%05d.png or "
                     "a folder). --scale is output pixels per source pixel at the view centre (the geometric "
                     "mean of the two directions; see correction.magnification); --size sets the size "
                     f"directly. --interp {RECOMMENDED} is recommended when the output shrinks the image "
