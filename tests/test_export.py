@@ -229,13 +229,14 @@ def test_omnidir_with_distortion_against_mei_and_opencv_radtan(tmp_path):
 
 @pytest.fixture(scope="module")
 def recovered(tmp_path_factory):
-    """``harness calibrate --export`` (all five formats) on a 185 deg synthetic room:
-    ``(folder, recovered lens, printed stdout, stderr)``."""
+    """``harness calibrate --export`` (all five formats) on a 185 deg synthetic room, by the nine-parameter
+    polynomial (``--solver paper+manhattan``: no target family holds it, so every export is fitted; the
+    default ``auto`` would choose the equisolid family here): ``(folder, recovered lens, printed stdout, stderr)``."""
     d = tmp_path_factory.mktemp("exp")
     true = L.preset("equisolid", (320, 320), principal_point=(161.2, 158.7))
     cv2.imwrite(str(d / "room.png"), synth_room(true, noise=2.0, seed=0).image)
     rc, out, err = _run(["calibrate", str(d / "room.png"), "--out", str(d / "cal"), "--no-correct",
-                         "--export", "opencv,omnidir,kalibr,colmap,ocamcalib"])
+                         "--solver", "paper+manhattan", "--export", "opencv,omnidir,kalibr,colmap,ocamcalib"])
     return d, rc, out, err
 
 
