@@ -77,7 +77,7 @@ def real_table():
     """Columns and headers of the real-photographs table."""
     metrics = list(TABLES["real"])
     cols = [*tables.REAL_KEYS, *metrics, *tables.REAL_EXTRA]
-    heads = ["camera", "photo", "solver", "status", *labels(metrics), "curves", "families", "resid. ′"]
+    heads = ["camera", "photo", "solver", "status", *labels(metrics), "chosen", "curves", "families", "resid. ′"]
     return metrics, cols, heads
 
 

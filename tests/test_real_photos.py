@@ -190,9 +190,11 @@ def test_a_bad_real_section_is_one_usage_error(tmp_path, bad, msg):
 
 def test_the_default_suite_has_the_real_cases():
     ts = [t for t in expand(load_suite("default")) if t["kind"] == "real"]
-    assert [t["photo"] for t in ts] == ["imgBack1", "imgBack5", "imgBack9", "imgBack1+imgBack5+imgBack9",
-                                        "Ladybug1"]
-    assert [t["group"] for t in ts] == [False, False, False, True, False]
+    # each photo by the command's default (auto, the family chosen by the data) and by one family alone
+    photos = ["imgBack1", "imgBack5", "imgBack9", "imgBack1+imgBack5+imgBack9", "Ladybug1"]
+    assert [t["photo"] for t in ts] == [p for p in photos for _ in range(2)]
+    assert [t["solver"] for t in ts] == ["auto", "paper+manhattan"] * 5
+    assert [t["group"] for t in ts] == [g for g in [False, False, False, True, False] for _ in range(2)]
 
 
 # -- the task ----------------------------------------------------------------------------------
@@ -273,7 +275,7 @@ def _records():
           "solver": "paper+manhattan", "outcome": "ok", "exit_status": 0, "reason": None,
           "circle_centre_err_px": 1.3149, "mean_pub_arcmin": 315.08, "p95_pub_arcmin": 550.83,
           "mean_pub_px": 20.632, "p95_pub_px": 35.506, "rim_theta_deg": 82.5, "rim_theta_sigma_deg": 0.75,
-          "n_curves": 45, "n_families": 4, "residual_rms_arcmin": 10.656}
+          "chosen_solver": "paper+manhattan", "n_curves": 45, "n_families": 4, "residual_rms_arcmin": 10.656}
     err = {"kind": "real", "status": "ok", "hash": "b", "camera": "ladybug", "photo": "Ladybug1",
            "solver": "paper+manhattan", "outcome": "error", "exit_status": 2,
            "reason": "no image circle found | pass --circle"}
@@ -290,7 +292,8 @@ def test_the_report_shows_the_real_photographs_table(tmp_path):
         md = fh.read()
     assert "## Real photographs" in md
     table = md.split("## Real photographs")[1]
-    row = "| urban | imgBack1 | paper+manhattan | ok | 1.31 | 315 | 551 | 20.6 | 35.5 | 82.5 | 0.75 | 45 | 4 | 10.7 |"
+    row = ("| urban | imgBack1 | paper+manhattan | ok | 1.31 | 315 | 551 | 20.6 | 35.5 | 82.5 | 0.75 | paper+manhattan "
+           "| 45 | 4 | 10.7 |")
     assert row in table
     assert "| ladybug | Ladybug1 | paper+manhattan | error (exit 2): no image circle found \\| pass --circle |" in table
     assert "| skipped: absent: x.jpg |" in table and "| task failed: RuntimeError: boom |" in table

@@ -235,6 +235,10 @@ def test_every_registered_solver_runs():
     views = synthetic_checker_views(m, 12, sigma_px=0.1, seed=0)
     for name, entry in registry.SOLVERS.items():
         assert entry.description
+        if entry.input == "pipeline":  # auto: only through solvers.pipeline.calibrate (tests/test_selection.py)
+            with pytest.raises(UsageError, match="pipeline"):
+                registry.solve(name, curves=cs)
+            continue
         if entry.input == "curves":
             r = registry.solve(name, curves=cs, max_points_per_curve=60, max_nfev=30)  # plumbing, not accuracy
         else:
@@ -277,9 +281,10 @@ def test_registry_entries_carry_their_family():
     assert registry.family_of("paper+manhattan+fov") == "paper_poly"
     assert registry.family_of("kannala_brandt+manhattan") == "kannala_brandt"
     assert registry.family_of("opencv_checker") == "kannala_brandt"
-    assert all(e.family in lens.MODELS for e in registry.SOLVERS.values())
+    assert registry.family_of("auto") == "auto"   # the family the data choose (solvers.selection)
+    assert all(e.family in lens.MODELS for e in registry.SOLVERS.values() if e.input != "pipeline")
     # the baselines are the models that declare a baseline line
-    assert {e.family for n, e in registry.SOLVERS.items() if not n.startswith(("paper", "opencv"))} == \
+    assert {e.family for n, e in registry.SOLVERS.items() if not n.startswith(("paper", "opencv", "auto"))} == \
         {n for n, c in lens.MODELS.items() if c.baseline}
     with pytest.raises(UsageError, match="unknown solver"):
         registry.family_of("fisheye9000")
