@@ -404,13 +404,15 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
     return list(recs.values()), oracle
 
 
-def _flicker(case, lens, views, scale, recs, keep):
-    """Sub-pixel pan flicker of every method (views outer, so each view's map is reused) and of the oracle."""
+def _pan_frames(case, lens, views, recs):
+    """The still image corrected through each of ``views`` by every method without an error so far (views
+    outer, so each view's map is reused): ``(methods, {method: frames (T, H, W[, C])}, valid (T, H, W))``,
+    or None when none is left.  A method that fails is recorded as failed and dropped; a failure of the
+    views themselves fails them all."""
     live = [m for m, r in recs.items() if r["error"] is None]
     if not live:
-        return
+        return None
     frames = {m: [] for m in live}
-    t1 = time.perf_counter()
     try:
         valid = []
         for v in views:
@@ -422,53 +424,58 @@ def _flicker(case, lens, views, scale, recs, keep):
                     recs[m]["error"] = _err(e)
                     live.remove(m)
         valid = np.stack(valid)
+    except Exception as e:  # noqa: BLE001
+        for m in live:
+            recs[m]["error"] = _err(e)
+        return None
+    return live, {m: np.stack(frames[m]) for m in live}, valid
+
+
+def _charge(recs, live, t1):
+    """Share the seconds since ``t1`` among the ``live`` methods' records."""
+    dt = (time.perf_counter() - t1) / max(1, len(live))
+    for m in live:
+        recs[m]["seconds"] += dt
+
+
+def _flicker(case, lens, views, scale, recs, keep):
+    """Sub-pixel pan flicker of every method and of the oracle."""
+    t1 = time.perf_counter()
+    got = _pan_frames(case, lens, views, recs)
+    if got is None:
+        return
+    live, frames, valid = got
+    try:
         f_oracle = _oracle_flicker(case, lens, views, scale, valid)
     except Exception as e:  # noqa: BLE001
         for m in live:
             recs[m]["error"] = _err(e)
         return
     for m in live:
-        pf = np.stack(frames[m])
+        pf = frames[m]
         f = subpixel_flicker(pf, valid)["F"]
         recs[m].update(flicker=f, flicker_oracle=f_oracle,
                        flicker_ratio=f / f_oracle if f_oracle > 0 else float("nan"),
                        flicker_steps=len(views), flicker_width=int(views[0].width))
         if keep[m]:
             recs[m]["_flicker_frames"] = pf
-    dt = (time.perf_counter() - t1) / max(1, len(live))
-    for m in live:
-        recs[m]["seconds"] += dt
+    _charge(recs, live, t1)
 
 
 def _pan(case, lens, views, pan_gt, recs, keep):
     """Pan excess (the old formula): the still image corrected through each panned perspective view."""
-    live = [m for m, r in recs.items() if r["error"] is None]
-    frames = {m: [] for m in live}
     t1 = time.perf_counter()
-    try:
-        valid = []
-        for v in views:
-            valid.append(build_map(lens, v).valid)
-            for m in list(live):
-                try:
-                    frames[m].append(np.asarray(correct(case.image, lens, v, m)[0], np.float64))
-                except Exception as e:  # noqa: BLE001
-                    recs[m]["error"] = _err(e)
-                    live.remove(m)
-        valid = np.stack(valid)
-    except Exception as e:  # noqa: BLE001
-        for m in live:
-            recs[m]["error"] = _err(e)
+    got = _pan_frames(case, lens, views, recs)
+    if got is None:
         return
+    live, frames, valid = got
     for m in live:
-        pf = np.stack(frames[m])
+        pf = frames[m]
         fl = flicker_index(pf, pan_gt, valid)
         recs[m].update(pan_excess=fl["excess"], pan_excess_gt_change=fl["gt_change"], pan_excess_ratio=fl["ratio"])
         if keep[m]:
             recs[m]["_pan_frames"] = pf
-    dt = (time.perf_counter() - t1) / max(1, len(live))
-    for m in live:
-        recs[m]["seconds"] += dt
+    _charge(recs, live, t1)
 
 
 def _err(e) -> str:

@@ -142,42 +142,48 @@ def load_image(path):
     return img
 
 
-def _json_cache(kind, key: dict, produce):
-    """Memoise ``produce()`` (JSON-able) on disk under the cache dir by ``key``."""
-
+def _disk_cache(kind, key: dict, ext, produce, read, write):
+    """Memoise ``produce()`` on disk under ``<cache dir>/<kind>/<hash of key><ext>``: ``read(path)`` a stored
+    value, ``write(value, path)`` a new one (to a temporary name, then renamed: a reader never sees half)."""
     root = cache_dir()
     if not root:
         return produce()
     d = os.path.join(root, kind)
     os.makedirs(d, exist_ok=True)
-    p = os.path.join(d, f"{config_hash(key)}.json")
+    p = os.path.join(d, f"{config_hash(key)}{ext}")
     if os.path.isfile(p):
-        with open(p) as fh:
-            return json.load(fh)
+        return read(p)
     val = produce()
-    tmp = f"{p}.{os.getpid()}.tmp"
-    with open(tmp, "w") as fh:
-        json.dump(val, fh)
+    tmp = f"{p}.{os.getpid()}.tmp{ext}"
+    write(val, tmp)
     os.replace(tmp, p)
     return val
+
+
+def _read_json(path):
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def _write_json(val, path):
+    with open(path, "w") as fh:
+        json.dump(val, fh)
+
+
+def _json_cache(kind, key: dict, produce):
+    """Memoise ``produce()`` (JSON-able) on disk under the cache dir by ``key``."""
+    return _disk_cache(kind, key, ".json", produce, _read_json, _write_json)
+
+
+def _read_arrays(path):
+    with np.load(path) as z:
+        return tuple(z[f"a{i}"] for i in range(len(z.files)))
 
 
 def _array_cache(kind, key: dict, produce):
     """Memoise ``produce()`` (a tuple of arrays) on disk under the cache dir by ``key`` (``.npz``)."""
-    root = cache_dir()
-    if not root:
-        return produce()
-    d = os.path.join(root, kind)
-    os.makedirs(d, exist_ok=True)
-    p = os.path.join(d, f"{config_hash(key)}.npz")
-    if os.path.isfile(p):
-        with np.load(p) as z:
-            return tuple(z[f"a{i}"] for i in range(len(z.files)))
-    val = tuple(np.asarray(a) for a in produce())
-    tmp = f"{p}.{os.getpid()}.tmp.npz"
-    np.savez_compressed(tmp, **{f"a{i}": a for i, a in enumerate(val)})
-    os.replace(tmp, p)
-    return val
+    return _disk_cache(kind, key, ".npz", lambda: tuple(np.asarray(a) for a in produce()), _read_arrays,
+                       lambda val, path: np.savez_compressed(path, **{f"a{i}": a for i, a in enumerate(val)}))
 
 
 def oracle_memo(cfg):
