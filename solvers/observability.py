@@ -46,14 +46,15 @@ MAX_SIGMA2_PX = 2.0
 
 def _curve_rays(lens, curves, diagnostics):
     """The curves the fit used (``curves_used``), the rays of their points by ``lens`` and each ray's
-    curve index (0..n-1 over the curves with a valid ray): ``(curves, rays, idx, curve ids)``."""
+    curve index (0..n-1 over the curves with a valid ray): ``(curves, rays, idx, curve ids, pixels)``, the
+    pixels those of the rays."""
     used = diagnostics.get("curves_used")
     cs = curves if used is None else curves.subset(np.asarray(used, int))
     pts = np.concatenate(cs.curves)
     idx = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs.curves)])
     d, ok = lens.unproject(pts)
     ids, idx = np.unique(idx[ok], return_inverse=True)
-    return cs, d[ok], idx, ids
+    return cs, d[ok], idx, ids, pts[ok]
 
 
 def _frame_grid(lens, n):
@@ -72,7 +73,7 @@ def residual_correlation(lens, curves, diagnostics):
     statistical uncertainty is inflated by ``N / runs`` (1 for white noise:
     about two points a run).
     """
-    _, d, idx, ids = _curve_rays(lens, curves, diagnostics)
+    _, d, idx, ids, _ = _curve_rays(lens, curves, diagnostics)
     res, _ = great_circle_residuals(d, idx, len(ids))
     sign = np.sign(res)
     runs = len(ids) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
@@ -235,12 +236,12 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         angular displacement of the rays inside the image circle and the
         frame at the interval's farther end).
     """
-    cs, d, idx, ids = _curve_rays(lens, curves, diagnostics)
+    cs, d, idx, ids, pts = _curve_rays(lens, curves, diagnostics)
     n_c = len(ids)
     pairs, fams = structure_pairs(cs, diagnostics)
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
-    miss = None if family is None else family_miss(lens, family, curves, diagnostics, max_points)
+    miss = None if family is None else family_miss(lens, family, pts, d, diagnostics, max_points)
 
     def chi2(a):
         c = 0.0 if miss is None else miss(a)
@@ -286,10 +287,10 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
             "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
 
-def family_miss(lens, family, curves, diagnostics, max_points=VALLEY_FAMILY_POINTS):
+def family_miss(lens, family, pixels, rays, diagnostics, max_points=VALLEY_FAMILY_POINTS):
     """What the lines charge ``family`` for moving along the valley to ``a``: a function ``a -> chi2``.
 
-    The rays of the fitted curves' points are mapped by
+    The ``rays`` (by ``lens``) of the fitted curves' points ``pixels`` are mapped by
     :func:`core.geometry.valley_map`; the member of ``family`` nearest to the
     mapped rays at those pixels (:func:`solvers.floor.fit_member`, started at
     the fit, centre free) misses them by ``delta`` (RMS angle).  Had the lens
@@ -306,13 +307,7 @@ def family_miss(lens, family, curves, diagnostics, max_points=VALLEY_FAMILY_POIN
     that cannot reproduce the lens (or leaves a tenth of the rays invalid)
     charges nothing, so a failure can only leave the valley open.
     """
-    cs = curves
-    used = diagnostics.get("curves_used")
-    if used is not None:
-        cs = curves.subset(np.asarray(used, int))
-    pts = np.concatenate(cs.curves)
-    d, ok = lens.unproject(pts)
-    pts, d = pts[ok], d[ok]
+    pts, d = np.asarray(pixels, float), np.asarray(rays, float)
     if len(pts) > max_points:
         pick = np.linspace(0, len(pts) - 1, max_points).round().astype(int)
         pts, d = pts[pick], d[pick]
@@ -364,6 +359,11 @@ def lens_disagreement(a, b, n=48):
     q, okq = b.project(ra[ok] @ Q)            # b's pixel of a's ray, in b's frame
     return float(np.mean(np.hypot(*(q[okq] - g[ok][okq]).T))) if np.any(okq) else float("inf")
 
+def credible(chi2, dk):
+    """Whether a fit whose sum of squares is ``chi2`` above another's, with ``dk`` more or fewer
+    parameters, fits as well: ``chi2 <= 4 + 2 |dk|``."""
+    return bool(chi2 <= 4.0 + 2.0 * abs(dk))
+
 def second_opinion(solver, res, inflate, refit):
     """Fit the same curves with another lens family; when it fits them as well (sum of squares within
     ``4 + 2 |p_a - p_b|`` chi-square, residuals ``inflate``-correlated) the two lenses' difference is a
@@ -388,7 +388,7 @@ def second_opinion(solver, res, inflate, refit):
     chi2 = n * (float(d1.get("residual_rms_arcmin") or 0.0) ** 2 - s ** 2) / (s ** 2 * max(float(inflate), 1.0))
     dp = abs(len(d1.get("x", [])) - len(d0.get("x", [])))
     return {"alternative": alt, "alternative_residual_arcmin": d1.get("residual_rms_arcmin"),
-            "alternative_chi2": float(chi2), "alternative_credible": bool(chi2 <= 4 + 2 * dp),
+            "alternative_chi2": float(chi2), "alternative_credible": credible(chi2, dp),
             "alternative_px": lens_disagreement(res.lens, other.lens)}
 
 def judge(obs, circle_method, circle_measurement, prior):

@@ -20,6 +20,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -201,6 +202,17 @@ def check_fit(res, solver, fov_deg=None):
     if fov_deg is not None and res.lens.fov_deg < 0.25 * fov_deg:
         raise UsageError(f"solver {solver} collapsed to a degenerate lens (FOV {res.lens.fov_deg:.3g} deg at the "
                          f"image circle); try another --fov or --solver")
+
+
+class _Choice(NamedTuple):
+    """What ``auto`` chose: the chosen fit's uncertainty, the selection table (as in the diagnostics), the
+    rule's indices (:func:`solvers.selection.choose`), the credible second opinion's and the best fit's results."""
+
+    obs: dict
+    sel: dict
+    pick: dict
+    alternative: object
+    best: object
 
 
 def split_holdout(curves, frac, seed):
@@ -443,11 +455,10 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                "best": table[pick["best"]]["solver"], "assumed": pick["assumed"],
                "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"]}
         alt = None if pick["alternative"] is None else fits[pick["alternative"]][0]
-        best_res = fits[pick["best"]][0]
         res.diagnostics["selection"] = sel
         res.diagnostics["solver"] = AUTO
         res.diagnostics["chosen_solver"] = sel["chosen"]
-        return res, fitted, held, (o, sel, alt, best_res)
+        return res, fitted, held, _Choice(o, sel, pick, alt, fits[pick["best"]][0])
 
     def run(cs):
         if solver == AUTO:
@@ -477,21 +488,21 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
             obs.update(second_opinion(solver, res, obs["residual_correlation"],
                                       lambda alt: _solve(alt, fitted, nominal, max_points_per_curve)))
         else:
-            obs, sel, alt = dict(auto[0]), auto[1], auto[2]
+            obs, sel, alt = dict(auto.obs), auto.sel, auto.alternative
             obs["conditional_on_family"] = sel["chosen"] if sel["assumed"] else None
             if alt is not None and not (sel["assumed"] and sel["alternative"] == sel["best"]):
                 obs.update(alternative=sel["alternative"], alternative_credible=True,
                            alternative_residual_arcmin=alt.diagnostics.get("residual_rms_arcmin"),
                            alternative_px=lens_disagreement(res.lens, alt.lens))
             if sel["assumed"]:
-                best = next(r for r in sel["candidates"] if r["solver"] == sel["best"])
-                far = lens_disagreement(res.lens, auto[3].lens) if auto[3] is not None else float("nan")
+                rows = auto.pick["table"]
+                best, chosen = rows[auto.pick["best"]], rows[auto.pick["chosen"]]
                 flags.append(f"the best-fitting family ({sel['best']}) does not determine the lens (2-sigma "
                              f"{best['uncertainty_px_2sigma']:.3g} px): this lens assumes the {sel['chosen']} "
-                             f"family, which fits the lines worse (chi2 {next(r for r in sel['candidates'] if r['chosen'])['chi2']:.3g}) "
-                             f"and differs from it by {far:.3g} px; "
-                             f"would settle it: another photo of the same camera, a target tilted against the "
-                             f"optical axis, or the field of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
+                             f"family, which fits the lines worse (chi2 {chosen['chi2']:.3g}) and differs from it "
+                             f"by {lens_disagreement(res.lens, auto.best.lens):.3g} px; would settle it: another "
+                             f"photo of the same camera, a target tilted against the optical axis, or the field "
+                             f"of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
         if fov_deg is not None:
             obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
         flags += judge(obs, method, measured, fov_deg)

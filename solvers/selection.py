@@ -30,23 +30,18 @@ one-parameter lens cannot).  Where the structure does close the valley
 (real photos of tilted boards) an undetermined winner stays, flagged: a
 stiffer family there only trades the statistical uncertainty for its own
 model error, which the lines cannot bound.  Another family whose fit is credible against the chosen one
-(``chi2 <= 4 + 2 |dk|``, as :func:`solvers.observability.second_opinion`)
+(:func:`solvers.observability.credible`, as in :func:`solvers.observability.second_opinion`)
 is the second opinion: their difference is a model uncertainty.
 """
 from __future__ import annotations
 
 import math
 
-from solvers.observability import MAX_SIGMA2_PX
+from solvers.observability import MAX_SIGMA2_PX, credible
 
 #: the candidate solvers of ``auto``, stiffest first (a tie goes to the simpler family)
 CANDIDATES = ("equidistant+manhattan", "equisolid+manhattan", "stereographic+manhattan", "ucm+manhattan",
               "kannala_brandt+manhattan", "paper+manhattan")
-
-
-def credible(chi2, dk):
-    """Whether a fit ``chi2`` above another, with ``dk`` more or fewer parameters, is as good a fit."""
-    return chi2 <= 4.0 + 2.0 * abs(dk)
 
 
 def choose(rows, bar_px=MAX_SIGMA2_PX):
