@@ -6,8 +6,10 @@ ground truth (:mod:`scenes.truth`).
 
 Outputs of :func:`render_fisheye` (in ``out_dir``):
 
-``image.png``   16-bit RGB, linear radiance in [0, 1] scaled to 65535
-``image.exr``   the same float image (before quantisation)
+``image.png``   16-bit RGB, linear radiance in [0, 1] scaled to 65535 (8-bit with
+                the effects ``bits = 8`` or ``jpeg``: then the decoded JPEG pixels)
+``image.exr``   the same float image (before the 16-bit quantisation)
+``image.jpg``   only with the ``jpeg`` effect: the encoded file
 ``truth.json``  scene, lens (foundation schema), pose, image circle, render
                 settings, line families and every 3D line with its visible
                 image curve(s) (``segments``: polylines at <= 1 px spacing of
@@ -19,6 +21,12 @@ Outputs of :func:`render_fisheye` (in ``out_dir``):
                 to the first hit (NaN outside the field of view)
 ``scene.xml``   the scene as Mitsuba XML (loads outside the harness once
                 :func:`scenes.plugin.register` has run)
+
+Lens and sensor effects (:mod:`scenes.effects`: housing, rim, blur, chromatic
+aberration, shot/read noise, exposure, 8 bit, JPEG) are applied to the image
+after the render; all are off by default, and when any is on ``truth.json``'s
+``render.effects`` records them (:func:`scenes.effects.describe`) and they
+enter the cache key.  The truth never changes with them.
 
 Renders are cached (:mod:`scenes.cache`) under a hash of everything that
 determines them.
@@ -36,6 +44,7 @@ from core import views as V
 from core.errors import UsageError
 from core.geometry import rotation
 from scenes import cache as _cache
+from scenes import effects as E
 from scenes.geometry import Scene, pose_arrays
 from scenes.library import SCENES, build
 from scenes.plugin import register, variant_name
@@ -133,28 +142,43 @@ def _render(mi, mscene, settings):
     return arr
 
 
-def _postprocess(img, rays, valid, lens, settings):
-    """Vignetting and seeded Gaussian noise (in place on a copy)."""
+def _postprocess(img, rays, valid, lens, settings, effects=None):
+    """Effects (:mod:`scenes.effects`, in its order), vignetting and seeded Gaussian noise (on a copy).
+
+    Returns ``(image, png_bits, jpeg_bytes or None)``; with no effects the image is that of old.
+    """
     out = img.copy()
+    if effects:
+        out = E.optics(out, rays, lens, effects)
     if settings["vignetting"] > 0:
         th = np.arctan2(np.hypot(rays[..., 0], rays[..., 1]), rays[..., 2])
         fac = np.where(valid, 1.0 - settings["vignetting"] * (th / lens.theta_max) ** 2, 0.0)
         out *= fac[..., None].astype(np.float32)
+    if effects:
+        out = E.front(out, lens, effects, settings["seed"])
     if settings["noise"] > 0:
         rng = np.random.default_rng(settings["seed"] + 7919)
         out += rng.normal(0.0, settings["noise"], out.shape).astype(np.float32)
         out = np.maximum(out, 0.0)
-    return out
+    if not effects:
+        return out, 16, None
+    return E.back(out, effects)
 
 
-def write_images(out_dir, img):
+def write_images(out_dir, img, bits=16, jpeg=None):
+    """``image.exr`` and ``image.png`` (16 bit, or 8 bit: ``img`` then already quantised), and
+    ``image.jpg`` when ``jpeg`` (the encoded bytes) is given."""
     import cv2
     mi = register()
     rgb = np.ascontiguousarray(img[..., :3], dtype=np.float32)
     mi.Bitmap(rgb).write(os.path.join(out_dir, "image.exr"))
-    q = np.round(np.clip(rgb, 0.0, 1.0) * 65535.0).astype(np.uint16)
+    scale, dtype = (65535.0, np.uint16) if bits == 16 else (255.0, np.uint8)
+    q = np.round(np.clip(rgb, 0.0, 1.0) * scale).astype(dtype)
     if not cv2.imwrite(os.path.join(out_dir, "image.png"), q[..., ::-1]):
         raise OSError(f"cannot write {out_dir}/image.png")
+    if jpeg is not None:
+        with open(os.path.join(out_dir, "image.jpg"), "wb") as fh:
+            fh.write(jpeg)
 
 
 def _write_json(path, obj):
@@ -168,7 +192,7 @@ def _write_json(path, obj):
 # ---------------------------------------------------------------------------
 def render_fisheye(scene, lens, *, pose=None, spp=64, seed=0, out_dir=None, filter="tent",
                    sampler="stratified", noise=0.0, vignetting=0.0, deterministic=False,
-                   scene_params=None, use_cache=True, cache_dir=None, crop=None) -> dict:
+                   scene_params=None, use_cache=True, cache_dir=None, crop=None, effects=None) -> dict:
     """Render ``scene`` through ``lens`` (a zoo model) and write image + truth.
 
     Parameters
@@ -187,6 +211,10 @@ def render_fisheye(scene, lens, *, pose=None, spp=64, seed=0, out_dir=None, filt
         entry's own folder.
     crop : (x, y, w, h) or None
         Render only a crop window of the film (the other pixels stay 0).
+    effects : dict or None
+        Lens and sensor effects (:func:`scenes.effects.effect_settings` keys); None or ``{}``: none,
+        the render of old.  A ``sensor_format`` other than circular must be the lens's
+        (:func:`scenes.effects.format_lens`); it is recorded, the lens realises it.
 
     Returns
     -------
@@ -194,14 +222,18 @@ def render_fisheye(scene, lens, *, pose=None, spp=64, seed=0, out_dir=None, filt
         ``{"image.png": path, ..., "dir": folder, "cached": bool, "seconds": float}``.
     """
     settings = render_settings(spp, seed, filter, sampler, noise, vignetting, deterministic)
+    eff = E.effect_settings(**(effects or {}))
+    E.check_format(lens, E.full(eff)["sensor_format"])
     sc = resolve_scene(scene, lens, scene_params)
     pose = resolve_pose(sc, pose)
     variant = variant_name()
     key_obj = {"kind": "fisheye", "v": RENDER_VERSION, "variant": variant, "scene": sc.describe(),
                "walls": [w.texture_spec() for w in sc.walls], "lens": lens.to_dict(), "pose": pose,
                "settings": settings, "crop": list(crop) if crop else None}
+    if eff:  # absent when off: the key (and so the cache) of every render of old is unchanged
+        key_obj["effects"] = eff
     return _cached(key_obj, out_dir, use_cache, cache_dir,
-                   lambda d: _do_render_fisheye(d, sc, lens, pose, settings, crop))
+                   lambda d: _do_render_fisheye(d, sc, lens, pose, settings, crop, eff))
 
 
 def _cached(key_obj, out_dir, use_cache, cache_dir, produce):
@@ -229,7 +261,7 @@ def _cached(key_obj, out_dir, use_cache, cache_dir, produce):
     return res
 
 
-def _do_render_fisheye(out, sc, lens, pose, settings, crop):
+def _do_render_fisheye(out, sc, lens, pose, settings, crop, effects=None):
     mi = register()
     R, c = pose_arrays(pose)
     sensor = fisheye_sensor(lens, pose, settings, crop)
@@ -248,7 +280,7 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop):
         img = full
     else:
         img = img[..., :3]
-    write_images(out, _postprocess(img, rays, valid, lens, settings))
+    write_images(out, *_postprocess(img, rays, valid, lens, settings, effects))
     lines = line_truth(mi, mscene, sc, lambda P: project_world(lens, R, c, P), c, lens.image_size)
     truth = {"scene": sc.name, "lens": lens.to_dict(), "pose": pose,
              "circle": [float(v) for v in lens.image_circle()],
@@ -256,6 +288,8 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop):
                         "integrator": "path max_depth=1 (emitters only)", "crop": list(crop) if crop else None,
                         "render_seconds": round(t_render, 4), "pixel_convention": "opencv"},
              "scene_params": sc.params, "families": sc.families, "lines": lines}
+    if effects:
+        truth["render"]["effects"] = E.describe(effects, lens, settings)
     if "boards" in sc.extra:
         truth["boards"] = board_truth(sc.extra["boards"], lambda P: project_world(lens, R, c, P),
                                        mi, mscene, c, lens.image_size)
@@ -365,11 +399,12 @@ def motion_poses(pose, lens, frames, axis="yaw", px_per_frame=0.1):
 
 def render_sequence(scene, lens, *, frames, axis="yaw", px_per_frame=0.1, pose=None, view=None,
                     spp=64, seed=0, out_dir, filter="tent", sampler="stratified",
-                    scene_params=None, use_cache=True, cache_dir=None) -> dict:
+                    scene_params=None, use_cache=True, cache_dir=None, effects=None) -> dict:
     """``frames`` fisheye renders (``out_dir/fisheye/NNNN/``) under a small known rotation per
     frame and, when ``view`` is given, the matching reference views (``out_dir/view/NNNN/``).
 
     Writes ``out_dir/sequence.json`` with the per-frame poses and the angle step.
+    ``effects`` (:mod:`scenes.effects`) apply to the fisheye frames only.
     """
     sc = resolve_scene(scene, lens, scene_params)
     base = resolve_pose(sc, pose)
@@ -378,7 +413,7 @@ def render_sequence(scene, lens, *, frames, axis="yaw", px_per_frame=0.1, pose=N
     for k, pk in enumerate(poses):
         res["fisheye"].append(render_fisheye(sc, lens, pose=pk, spp=spp, seed=seed, filter=filter,
                                              sampler=sampler, out_dir=os.path.join(out_dir, "fisheye", f"{k:04d}"),
-                                             use_cache=use_cache, cache_dir=cache_dir))
+                                             use_cache=use_cache, cache_dir=cache_dir, effects=effects))
         if view is not None:
             res["view"].append(render_view(sc, view, pose=pk, spp=spp, seed=seed, filter=filter,
                                            sampler=sampler, out_dir=os.path.join(out_dir, "view", f"{k:04d}"),
@@ -386,6 +421,8 @@ def render_sequence(scene, lens, *, frames, axis="yaw", px_per_frame=0.1, pose=N
     meta = {"scene": sc.name, "frames": int(frames), "axis": axis, "px_per_frame": float(px_per_frame),
             "angle_step_rad": step, "poses": poses, "lens": lens.to_dict(),
             "view": as_view(view).to_dict() if view is not None else None}
+    if effects:
+        meta["effects"] = E.effect_settings(**effects)
     os.makedirs(out_dir, exist_ok=True)
     _write_json(os.path.join(out_dir, "sequence.json"), meta)
     res["sequence.json"] = os.path.join(out_dir, "sequence.json")

@@ -45,6 +45,14 @@ A suite has up to four sections, each a cartesian product::
 A section may be repeated as an array of tables (``[[calibration]]``) and
 may override ``size``, ``spp``, ``seed`` and ``lens_fov`` (the ground-truth
 lens's FOV) for its own tasks; in ``[correction]``, ``fov`` is the view's.
+``[render]`` and every rendering section also take the lens and sensor
+effects of :mod:`scenes.effects` (all off by default), the command line's
+names with underscores: ``housing``, ``rim_width``, ``reflection``,
+``sensor_format`` (``size`` is then the frame's width), ``blur`` (a number
+or ``[centre, rim]``), ``chromatic``, ``exposure``, ``shot_noise``,
+``full_well``, ``read_noise``, ``bits``, ``jpeg``; a task carries only
+those not at their default (so the tasks of a suite without them are those
+of old), and they reach the render and its cache key.
 ``[real]`` renders nothing and takes none of them.  Its paths (``dir``, then
 each photo and the calibration) are relative to the repository root unless
 absolute, and are resolved when the task runs: a photo or calibration that
@@ -68,14 +76,17 @@ from core import lens as _lens
 from core.errors import UsageError
 from core.views import VIEWS
 from harness.runner import tasks
+from scenes import effects as _effects
 from solvers import registry as sreg
 
 SUITES_DIR = os.path.join(os.path.dirname(os.path.dirname(__file__)), "suites")
 
-RENDER_KEYS = {"size": int, "spp": int, "seed": int, "fov": float}
+RENDER_KEYS = {"size": int, "spp": int, "seed": int, "fov": float,
+               **{k: object for k in _effects.KEYS}}   # effects: validated by scenes.effects
 #: render settings a section may override for its own tasks (``lens_fov`` is the
 #: ground-truth lens's FOV; a ``[correction]`` section's ``fov`` is its view's)
-SECTION_RENDER_KEYS = {"size": "size", "spp": "spp", "seed": "seed", "lens_fov": "fov"}
+SECTION_RENDER_KEYS = {"size": "size", "spp": "spp", "seed": "seed", "lens_fov": "fov",
+                       **{k: k for k in _effects.KEYS}}
 SECTION_KEYS = {
     "calibration": {"scenes", "lenses", "noise_px", "lines", "outliers", "solvers", "seed", "holdout"},
     "circle": {"scenes", "lenses", "methods"},
@@ -143,8 +154,19 @@ def render_of(data: dict, part: dict) -> dict:
     """The render settings of one section: the suite's [render], overridden by the section's keys."""
     r = dict(data.get("render", {}))
     r.update({SECTION_RENDER_KEYS[k]: v for k, v in part.items() if k in SECTION_RENDER_KEYS})
-    return {"size": r.get("size", 256), "spp": r.get("spp", 16), "seed": r.get("seed", 0),
-            "fov": float(r.get("fov", 185.0))}
+    out = {"size": r.get("size", 256), "spp": r.get("spp", 16), "seed": r.get("seed", 0),
+           "fov": float(r.get("fov", 185.0))}
+    # effects: only those not at their default, canonical (UsageError on a bad value)
+    out.update(_effects.effect_settings(**{k: r[k] for k in _effects.KEYS if k in r}))
+    return out
+
+
+def _render_checked(path, sec, data, part):
+    """:func:`render_of`, a bad effect's error naming the suite and the section."""
+    try:
+        return render_of(data, part)
+    except UsageError as e:
+        raise UsageError(f"{path}: [{sec}] {e}") from None
 
 
 def _as_list(v):
@@ -160,10 +182,10 @@ def _check_names(path, sec, key, values, valid):
 def validate(data: dict, path: str = "suite"):
     """Check names against the registries and values against their ranges."""
     reg = registries()
-    _check_render(path, "render", render_of(data, {}))
+    _check_render(path, "render", _render_checked(path, "render", data, {}))
     for sec in SECTION_KEYS:
         for s in sections(data, sec):
-            _validate_section(path, sec, s, render_of(data, s), reg)
+            _validate_section(path, sec, s, {} if sec in NO_RENDER else _render_checked(path, sec, data, s), reg)
 
 
 def _check_render(path, sec, r):

@@ -44,6 +44,7 @@ from harness.runner.store import config_hash
 from harness.runner.sweep import SweepCase, sweep_step
 from metrics import accuracy
 from metrics.registry import RECORDED
+from scenes import effects as _effects
 from scenes import plugin
 from scenes.render import render_fisheye, render_sequence, render_view
 from solvers import circle, oracle, pipeline
@@ -113,7 +114,21 @@ def run_task(config: dict):
 
 
 # -- shared pieces -------------------------------------------------------------
+def effects_of(cfg) -> dict:
+    """The task's lens and sensor effects (:mod:`scenes.effects`; a task carries only those switched on)."""
+    return {k: cfg[k] for k in _effects.KEYS if k in cfg}
+
+
+def image_key(cfg) -> dict:
+    """What determines a task's fisheye image: scene, lens, size, spp, seed, fov and its effects
+    (the keys of the disk memos of everything made from that image)."""
+    return {**{k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}, **effects_of(cfg)}
+
+
 def true_lens(cfg):
+    fmt = cfg.get("sensor_format", "circular")
+    if fmt != "circular":   # the format's frame ``size`` wide and its image circle (scenes.effects)
+        return _effects.format_lens(cfg["lens"], cfg["size"], cfg["fov"], fmt)
     return lens.preset(cfg["lens"], (cfg["size"], cfg["size"]), cfg["fov"])
 
 
@@ -128,7 +143,7 @@ def _render_dirs():
 def render(cfg):
     """The cached fisheye render of the task's scene through its true lens."""
     return render_fisheye(cfg["scene"], true_lens(cfg), spp=cfg["spp"], seed=cfg["seed"],
-                          cache_dir=_render_dirs())
+                          cache_dir=_render_dirs(), effects=effects_of(cfg))
 
 
 def load_image(path):
@@ -189,7 +204,7 @@ def _array_cache(kind, key: dict, produce):
 def oracle_memo(cfg):
     """The sweep's memo (:attr:`harness.runner.sweep.SweepCase.memo`) for a task's fisheye render: the
     oracle's still (``.npz``) and its pan flicker (JSON) shared by the tasks of every method."""
-    image = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}
+    image = image_key(cfg)
 
     def memo(kind, key, produce):
         full = {"image": image, **key}
@@ -332,7 +347,8 @@ def task_correction(cfg):
     seq = ref_seq = None
     if cfg.get("frames", 0) >= 2:
         s = render_sequence(cfg["scene"], truth, frames=cfg["frames"], px_per_frame=cfg["motion_px"],
-                            spp=spp, seed=seed, cache_dir=rd, out_dir=_seq_dir(cfg, None))
+                            spp=spp, seed=seed, cache_dir=rd, out_dir=_seq_dir(cfg, None),
+                            effects=effects_of(cfg))
         seq = np.stack([load_image(p) for p in _frame_paths(s, "fisheye")])
 
         def ref_seq(view):
@@ -343,7 +359,7 @@ def task_correction(cfg):
     recovered = {}
     src = cfg["lens_source"]
     if src != "true":
-        key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov")}
+        key = image_key(cfg)
         key.update(solver=src, noise=cfg["calib_noise_px"])
         def produce():
             try:
@@ -394,7 +410,7 @@ def _seq_dir(cfg, view):
     """Where a sequence's frames are laid out (under the cache, or a temporary folder)."""
     import tempfile
 
-    key = {k: cfg[k] for k in ("scene", "lens", "size", "spp", "seed", "fov", "frames", "motion_px")}
+    key = {**image_key(cfg), "frames": cfg["frames"], "motion_px": cfg["motion_px"]}
     key["view"] = None if view is None else view.to_dict()
     root = cache_dir() or tempfile.gettempdir()
     return os.path.join(root, "sequences", config_hash(key))
