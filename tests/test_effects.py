@@ -351,3 +351,14 @@ def test_suite_keys_reach_the_task_and_its_render(tmp_path, monkeypatch):
     bad.write_text('[[calibration]]\nscenes = ["room"]\njpeg = 500\n')
     with pytest.raises(UsageError, match=r"\[calibration\] jpeg"):
         S.load_suite(str(bad))
+
+
+def test_exposure_clips_highlights_and_8_bit_quantises(clean192, lens192, tmp_path):
+    res = R.render_fisheye("room", lens192, out_dir=tmp_path, effects={"exposure": 2.5, "bits": 8}, **KW)
+    img, dtype = _load(res["image.png"])
+    clean, _ = _load(clean192 / "image.png")
+    assert dtype == np.uint8 and img.max() == 1.0
+    sat, sat0 = float(np.mean(img[..., 1] >= 1.0)), float(np.mean(clean[..., 1] >= 1.0))
+    assert sat > sat0 + 0.1                                # measured 0.34 vs 0.00: lines and their shoulders clip
+    m = clean[..., 1] < 0.3                                # below the clip: the gain, to 8-bit precision
+    assert np.abs(img[..., 1][m] - np.round(2.5 * clean[..., 1][m] * 255) / 255).max() < 1.01 / 255
