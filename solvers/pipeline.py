@@ -206,13 +206,15 @@ def check_fit(res, solver, fov_deg=None):
 
 class _Choice(NamedTuple):
     """What ``auto`` chose: the chosen fit's uncertainty, the selection table (as in the diagnostics), the
-    rule's indices (:func:`solvers.selection.choose`), the credible second opinion's and the best fit's results."""
+    rule's indices (:func:`solvers.selection.choose`), the credible second opinion's and the best fit's results,
+    and every candidate's fit (``None`` where it did not fit)."""
 
     obs: dict
     sel: dict
     pick: dict
     alternative: object
     best: object
+    fits: list
 
 
 def split_holdout(curves, frac, seed):
@@ -458,7 +460,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         res.diagnostics["selection"] = sel
         res.diagnostics["solver"] = AUTO
         res.diagnostics["chosen_solver"] = sel["chosen"]
-        return res, fitted, held, _Choice(o, sel, pick, alt, fits[pick["best"]][0])
+        return res, fitted, held, _Choice(o, sel, pick, alt, fits[pick["best"]][0], fits)
 
     def run(cs):
         if solver == AUTO:
@@ -490,10 +492,17 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         else:
             obs, sel, alt = dict(auto.obs), auto.sel, auto.alternative
             obs["conditional_on_family"] = sel["chosen"] if sel["assumed"] else None
+            # the model uncertainty: the largest disagreement with a family the lines cannot tell apart
+            # (the best one excluded when the result already says it rests on another family)
+            cands = [i for i in auto.pick["alternatives"] if not (sel["assumed"] and i == auto.pick["best"])]
             if alt is not None and not (sel["assumed"] and sel["alternative"] == sel["best"]):
-                obs.update(alternative=sel["alternative"], alternative_credible=True,
-                           alternative_residual_arcmin=alt.diagnostics.get("residual_rms_arcmin"),
-                           alternative_px=lens_disagreement(res.lens, alt.lens))
+                cands.append(auto.pick["alternative"])
+            dis = {i: lens_disagreement(res.lens, auto.fits[i][0].lens) for i in dict.fromkeys(cands)}
+            if dis:
+                i = max(dis, key=lambda j: (dis[j], -j))
+                obs.update(alternative=auto.pick["table"][i]["solver"], alternative_credible=True,
+                           alternative_residual_arcmin=auto.fits[i][0].diagnostics.get("residual_rms_arcmin"),
+                           alternative_px=dis[i])
             if sel["assumed"]:
                 rows = auto.pick["table"]
                 best, chosen = rows[auto.pick["best"]], rows[auto.pick["chosen"]]

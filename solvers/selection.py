@@ -31,7 +31,14 @@ one-parameter lens cannot).  Where the structure does close the valley
 stiffer family there only trades the statistical uncertainty for its own
 model error, which the lines cannot bound.  Another family whose fit is credible against the chosen one
 (:func:`solvers.observability.credible`, as in :func:`solvers.observability.second_opinion`)
-is the second opinion: their difference is a model uncertainty.
+is the second opinion: their difference is a model uncertainty.  So is
+the difference from any *determined* family whose misfit the lines' own
+residual covers (:func:`within_residual`): with extraction errors smooth
+along each curve, the chi-square's ``N`` makes a family's tiny systematic
+edge look decisive (a 256^2 equisolid room: equidistant fits 0.175 px rms,
+the true equisolid family 0.186 px, chi2 407 "against" the truth, and the
+two lenses differ by 4 px), so the choice between such families is not the
+data's and their largest disagreement joins the stated uncertainty.
 """
 from __future__ import annotations
 
@@ -65,8 +72,13 @@ def choose(rows, bar_px=MAX_SIGMA2_PX):
         ``chosen`` (index into ``rows``), ``best`` (the lowest criterion),
         ``assumed`` (the chosen family is not the best but the best is not
         determined), ``alternative`` (index of the credible second opinion or
-        None) and ``table`` (the rows with ``chi2``, ``bic``, ``determined``
-        added).  ``chosen`` is None when no candidate fitted.
+        None: the lowest-criterion family whose chi2 is credible),
+        ``alternatives`` (every determined family the lines cannot tell from
+        the chosen one: chi2 credible or misfit :func:`within_residual`; the
+        caller takes their largest disagreement as the model uncertainty) and
+        ``table`` (the rows with ``chi2``, ``bic``, ``determined``,
+        ``indistinguishable`` added).  ``chosen`` is None when no candidate
+        fitted.
     """
     table = [dict(r) for r in rows]
     ok = [i for i, r in enumerate(table) if not r.get("error") and r.get("rms_px") is not None]
@@ -87,19 +99,31 @@ def choose(rows, bar_px=MAX_SIGMA2_PX):
     chosen, assumed = best, False
     if not table[best]["determined"] and table[best].get("structure_open"):
         rb = float(table[best]["rms_px"])
-        det = [i for i in ok if table[i]["determined"]
-               and math.sqrt(max(float(table[i]["rms_px"]) ** 2 - rb * rb, 0.0)) <= rb]
+        det = [i for i in ok if table[i]["determined"] and within_residual(table[i]["rms_px"], rb)]
         if det:
             chosen, assumed = min(det, key=lambda i: (table[i]["bic"], i)), True
     c = table[chosen]
-    alt = None
+    alt, alts = None, []
     for i in sorted(ok, key=lambda i: (table[i]["bic"], i)):
         if i == chosen:
             continue
         rel = c["n_points"] * (table[i]["rms_px"] ** 2 - c["rms_px"] ** 2) / (max(c["rms_px"] ** 2, 1e-30) * F)
-        if credible(rel, table[i]["k"] - c["k"]):
+        if alt is None and credible(rel, table[i]["k"] - c["k"]):
             alt = i
-            break
+        # a determined family whose misfit the lines' own residual covers fits them as well, whatever N says
+        if table[i]["determined"] and (credible(rel, table[i]["k"] - c["k"])
+                                       or within_residual(table[i]["rms_px"], c["rms_px"])):
+            table[i]["indistinguishable"] = True
+            alts.append(i)
     for i, r in enumerate(table):
         r["chosen"] = i == chosen
-    return {"chosen": chosen, "best": best, "assumed": assumed, "alternative": alt, "table": table}
+    return {"chosen": chosen, "best": best, "assumed": assumed, "alternative": alt, "alternatives": alts,
+            "table": table}
+
+
+def within_residual(rms, rms_ref) -> bool:
+    """Whether a fit's misfit beyond another's, ``sqrt(rms^2 - rms_ref^2)``, is within ``rms_ref``: the
+    lines' own (smooth, correlated) extraction error, which a smooth model difference cannot be told from
+    however many points there are (as :func:`solvers.observability.family_miss` charges a miss)."""
+    rms, rms_ref = float(rms), float(rms_ref)
+    return math.sqrt(max(rms * rms - rms_ref * rms_ref, 0.0)) <= rms_ref
