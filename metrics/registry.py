@@ -135,6 +135,9 @@ TABLES = {
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
     "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
              "rim_theta_deg", "rim_theta_sigma_deg"),
+    # a render scored as a photo (the same columns as "real": the reference is the true lens)
+    "realistic": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
+                  "rim_theta_deg", "rim_theta_sigma_deg"),
 }
 
 #: the metrics the regression gate tracks per task kind (tolerances on each :class:`Metric`)

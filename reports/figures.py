@@ -121,6 +121,75 @@ def make_all(records, fig_dir) -> list[dict]:
             else:
                 out.append({"section": a.get("section", "images"), "path": a["path"], "title": a.get("title", "")})
     out += crop_figures(crops, fig_dir)
+    real = [r for r in ok if r.get("kind") == "realistic"]
+    if real:
+        out += realistic_figures(real, fig_dir)
+    return out
+
+
+def condition_strength(name):
+    """``(effect, level)`` of a condition named ``EFFECT-LEVEL`` (``("clean", 0)`` for ``clean``), else None."""
+    if name == "clean":
+        return "clean", 0
+    head, _, tail = str(name).rpartition("-")
+    return (head, int(tail)) if head and tail.isdigit() else None
+
+
+def realistic_figures(records, fig_dir, key="mean_pub_px", clean="clean", everything="all"):
+    """The renders scored as photos: (1) each scene / pose clean and with all effects side by side (the
+    images the tasks saved), (2) ``metric`` against effect strength per solver, one panel per effect
+    (conditions named ``EFFECT-LEVEL``; level 0 is the clean render), flagged results drawn hollow;
+    ``key`` is the record's metric (the same as the real photographs' table)."""
+    plt = _plt()
+    import cv2
+    out = []
+    imgs = defaultdict(dict)
+    for r in records:
+        a = r.get("image_artifact")
+        if a and os.path.isfile(a) and r.get("condition") in (clean, everything):
+            imgs[(r.get("scene"), r.get("pose"), r.get("lens"))][r["condition"]] = a
+    for (scene, pose, lname), d in sorted(imgs.items(), key=lambda kv: tuple(map(str, kv[0]))):
+        if len(d) < 2:
+            continue
+        fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.6), dpi=110, squeeze=False)
+        for ax, c in zip(axes[0], (clean, everything)):
+            im = cv2.imread(d[c], cv2.IMREAD_COLOR)
+            _show(ax, im.astype(np.float32) / 255.0, f"{c}")
+        fig.suptitle(f"{scene}, pose {pose}, {lname}: clean and with every effect", fontsize=9)
+        out.append({"section": "realistic", "path": str(_save(fig, Path(fig_dir) / f"realistic_{scene}_{pose}_{lname}.png")),
+                    "title": f"{scene} ({pose}, {lname}): clean and all effects"})
+    pts = defaultdict(lambda: defaultdict(list))   # effect -> solver -> [(level, value, flagged)]
+    for r in records:
+        cs = condition_strength(r.get("condition"))
+        v = r.get(key)
+        if cs is None or not _plottable(v):
+            continue
+        pts[cs[0]][r.get("solver")].append((cs[1], float(v), r.get("outcome") == "flagged"))
+    effects = [e for e in pts if e != "clean"]
+    if effects:
+        m = metric(key)
+        fig, axes = plt.subplots(1, len(effects), figsize=(2.8 * len(effects), 3.0), dpi=110, squeeze=False)
+        solvers = sorted({s for e in pts.values() for s in e}, key=str)
+        colours = {s: f"C{i}" for i, s in enumerate(solvers)}
+        for ax, e in zip(axes[0], effects):
+            for s in solvers:
+                data = pts[e].get(s, []) + pts["clean"].get(s, [])
+                if not data:
+                    continue
+                lv = sorted({d[0] for d in data})
+                med = [float(np.median([d[1] for d in data if d[0] == x])) for x in lv]
+                ax.plot(lv, med, "-", color=colours[s], label=s, lw=1)
+                for x, y, f in data:
+                    ax.plot([x], [y], "o", color=colours[s], mfc="none" if f else colours[s], ms=4)
+            ax.set_title(e, fontsize=9)
+            ax.set_xlabel("strength (0 = clean)", fontsize=8)
+            ax.set_yscale("log")
+            ax.tick_params(labelsize=7)
+        axes[0][0].set_ylabel(f"{m.label}", fontsize=8)
+        axes[0][-1].legend(fontsize=6)
+        fig.suptitle(f"{m.title} against effect strength (hollow: flagged)", fontsize=9)
+        out.append({"section": "realistic", "path": str(_save(fig, Path(fig_dir) / "realistic_strength.png")),
+                    "title": "error against effect strength, per solver"})
     return out
 
 

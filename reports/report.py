@@ -81,6 +81,42 @@ def real_table():
     return metrics, cols, heads
 
 
+REALISTIC_TITLE = "Renders scored as photographs"
+REALISTIC_BLURB = ("Each render with its lens and sensor effects (its condition: the suite's [conditions]) "
+                   "through the calibration pipeline exactly as a real photograph goes (the command's "
+                   "defaults: automatic circle, lines, families and flags), scored like the real photographs "
+                   "but against the true lens: the same columns, the same disc up to 85° inside the frame, "
+                   "after the best global rotation. silent = an unflagged result worse than 2 px, the one "
+                   "outcome the command must never give.")
+VS_TITLE = "Do the renders predict the photographs?"
+VS_BLURB = ("Median mean px error against the truth (renders) or the published calibration (real photos) "
+            "per condition and solver, with (flagged, errors / ran). The synthetic world is good when a "
+            "condition's errors and ranking match the real row: rho is Spearman's rank correlation of the "
+            "solvers' medians with the real photos' (— under 3 solvers), ratio the median over solvers of "
+            "real / condition (1 = the renders are as hard as the photos; > 1: the photos are harder).")
+
+
+def realistic_table():
+    """Columns and headers of the renders-as-photographs table."""
+    metrics = list(TABLES["realistic"])
+    cols = [*tables.REALISTIC_KEYS, "status", *metrics, *tables.REAL_EXTRA, "silent_failure"]
+    heads = ["condition", "scene", "pose", "lens", "solver", "status", *labels(metrics), "chosen", "curves",
+             "families", "resid. ′", "silent"]
+    return metrics, cols, heads
+
+
+def vs_tables(records):
+    """The renders-vs-real tables (``[]`` unless the run has both kinds with a solver in common)."""
+    rows, solvers, comp = tables.renders_vs_real(records)
+    if not rows:
+        return []
+    return [{"title": f"{VS_TITLE} Median mean px error", "rows": rows, "columns": ["condition", *solvers],
+             "headers": ["condition", *solvers]},
+            {"title": f"{VS_TITLE} Rank correlation and error ratio per condition", "rows": comp,
+             "columns": ["condition", "n_solvers", "rho", "ratio"],
+             "headers": ["condition", "solvers", "rho (ranks vs real)", "real / condition"]}]
+
+
 #: the resampling goal: a method meets it at a scale when both its ratios to the ground truth are at most this
 GOAL = 1.1
 
@@ -145,6 +181,14 @@ def summary_text(records) -> str:
         short = [{**r, "status": r["status"] if len(r["status"]) <= 80 else r["status"][:77] + "..."}
                  for r in rrows]
         parts.append(f"== {REAL_TITLE} ==\n" + tables.text(short, cols, heads))
+    metrics, cols, heads = realistic_table()
+    zrows = tables.realistic_rows(records, metrics)
+    if zrows:
+        short = [{**r, "status": r["status"] if len(r["status"]) <= 40 else r["status"][:37] + "..."}
+                 for r in zrows]
+        parts.append(f"== {REALISTIC_TITLE} ==\n" + tables.text(short, cols, heads))
+    for t in vs_tables(records):
+        parts.append(f"== {t['title']} ==\n" + tables.text(t["rows"], t["columns"], t["headers"]))
     fails = _failures(records)
     ok = sum(r.get("status") == "ok" for r in records)
     parts.append(f"{ok} ok, {len(fails)} failed, {len(records) - ok - len(fails)} not run")
@@ -205,6 +249,7 @@ def summary_tables(records) -> list[dict]:
         out.append({"title": "The real photographs, against the published calibration", "rows": rrows,
                     "columns": ["camera", "photo", "solver", "status", *metrics],
                     "headers": ["camera", "photo", "solver", "status", *labels(metrics)]})
+    out += vs_tables(records)[:1]
     return out
 
 
@@ -299,7 +344,23 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         doc.para(REAL_BLURB)
         doc.table(rrows, cols, rheads)
         doc.close_details()
-    other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS} | {"summary"}]
+    metrics, cols, zheads = realistic_table()
+    zrows = tables.realistic_rows(records, metrics)
+    if zrows:
+        doc.open_details(REALISTIC_TITLE)
+        doc.para(REALISTIC_BLURB)
+        doc.table(zrows, cols, zheads)
+        vs = vs_tables(records)
+        if vs:
+            doc.heading(3, VS_TITLE)
+            doc.para(VS_BLURB)
+            for t in vs:
+                doc.table(t["rows"], t["columns"], t["headers"])
+        for fig in figs:
+            if fig["section"] == "realistic":
+                doc.figure(fig)
+        doc.close_details()
+    other = [f for f in figs if f["section"] not in {s[1] for s in SECTIONS} | {"summary", "realistic"}]
     if other:
         doc.open_details("Images")
         for fig in other:

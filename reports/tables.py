@@ -141,6 +141,98 @@ def real_rows(records, metrics=()):
     return rows
 
 
+#: the keys of :func:`realistic_rows` (besides ``status``, the metrics and :data:`REAL_EXTRA`)
+REALISTIC_KEYS = ("condition", "scene", "pose", "lens", "solver")
+
+
+def realistic_rows(records, metrics=()):
+    """One row per ``realistic`` record (a render scored as a photo), in suite order, as :func:`real_rows`."""
+    rows = []
+    for r in records:
+        if r.get("kind") != "realistic":
+            continue
+        row = {k: r.get(k) for k in REALISTIC_KEYS}
+        row["status"] = real_status(r)
+        for m in (*metrics, *REAL_EXTRA, "silent_failure"):
+            row[m] = r.get(m) if r.get("status") == "ok" else None
+        rows.append(row)
+    return rows
+
+
+#: the row of :func:`renders_vs_real` holding the real photographs
+REAL_ROW = "real photos"
+
+
+def _scored(recs, metric):
+    """``(values, n_flagged, n_error, n)`` of the records that ran: the metric where a lens came out."""
+    ran = [r for r in recs if r.get("status") == "ok" and r.get("outcome") not in (None, "skipped")]
+    vals = [float(r[metric]) for r in ran if _num(r.get(metric))]
+    return (vals, sum(r.get("outcome") == "flagged" for r in ran), sum(r.get("outcome") == "error" for r in ran),
+            len(ran))
+
+
+def _median(vals):
+    v = sorted(vals)
+    if not v:
+        return None
+    return float(v[len(v) // 2]) if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+
+
+def _cell(vals, flagged, errors, n, digits=3):
+    """``median (Ff Ee /n)``: F flagged and E errors among the n that ran (None when none ran)."""
+    if not n:
+        return None
+    return f"{fmt(_median(vals), digits)} ({flagged}f {errors}e /{n})"
+
+
+def spearman(a, b) -> float | None:
+    """Spearman's rank correlation of two equal-length sequences (None below 3 pairs or without spread)."""
+    import numpy as np
+    if len(a) < 3:
+        return None
+    ra = np.argsort(np.argsort(a)).astype(float)
+    rb = np.argsort(np.argsort(b)).astype(float)
+    if ra.std() == 0 or rb.std() == 0:
+        return None
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def renders_vs_real(records, metric="mean_pub_px"):
+    """Do the renders predict the photos?  Rows: each condition of the ``realistic`` records, then
+    :data:`REAL_ROW`; columns: the solvers both kinds ran.  A cell is the median ``metric`` over the
+    scenes / poses / lenses (photos) with ``(flagged, errors / ran)``.
+
+    Returns ``(rows, solvers, comparison)``: ``comparison`` has, per condition, Spearman's rank
+    correlation of the solvers' medians with the real photos' (``rho``, None under 3 solvers) and the
+    median over solvers of ``real / condition`` (``ratio``: 1 = the renders are as hard as the photos).
+    """
+    real = [r for r in records if r.get("kind") == "real"]
+    ren = [r for r in records if r.get("kind") == "realistic"]
+    solvers = [s for s in dict.fromkeys(r.get("solver") for r in ren) if any(x.get("solver") == s for x in real)]
+    if not solvers:
+        return [], [], []
+    conds = list(dict.fromkeys(r.get("condition") for r in ren))
+    med = _median
+    real_med = {s: med(_scored([r for r in real if r.get("solver") == s], metric)[0]) for s in solvers}
+    rows, comp = [], []
+    for c in [*conds, REAL_ROW]:
+        row, meds = {"condition": c}, {}
+        for s in solvers:
+            pool = real if c == REAL_ROW else [r for r in ren if r.get("condition") == c]
+            sc = _scored([r for r in pool if r.get("solver") == s], metric)
+            row[s] = _cell(*sc)
+            meds[s] = med(sc[0])
+        rows.append(row)
+        if c == REAL_ROW:
+            continue
+        both = [s for s in solvers if meds[s] is not None and real_med[s] is not None]
+        ratios = [real_med[s] / meds[s] for s in both if meds[s] > 0]
+        comp.append({"condition": c, "n_solvers": len(both),
+                     "rho": spearman([meds[s] for s in both], [real_med[s] for s in both]),
+                     "ratio": med(ratios)})
+    return rows, solvers, comp
+
+
 def pivot(rows, row_key, col_key, metrics, digits=3, sep=" / "):
     """A pivot of :func:`group` rows: one row per ``row_key`` value, one column per ``col_key`` value.
 

@@ -93,7 +93,10 @@ SECTION_KEYS = {
     "correction": {"scenes", "lenses", "lens_sources", "views", "fov", "scales", "methods", "frames",
                    "motion_px", "calib_noise_px"},
     "real": {"dir", "photos", "calibration", "solvers", "camera", "calibration_fov", "max_field_deg"},
+    "realistic": {"scenes", "lenses", "poses", "conditions", "solvers", "max_field_deg"},
 }
+#: the condition every ``[realistic]`` section may name without defining it: no effect
+CLEAN = "clean"
 #: sections that render nothing (no ``size``/``spp``/``seed``/``lens_fov`` overrides)
 NO_RENDER = {"real"}
 
@@ -124,10 +127,10 @@ def load_suite(name_or_path: str) -> dict:
         raise UsageError(f"{path}: cannot read: {e.strerror}") from None
     data.setdefault("name", os.path.splitext(os.path.basename(path))[0])
     data["_path"] = path
-    unknown = set(data) - {"name", "description", "render", "_path"} - set(SECTION_KEYS)
+    unknown = set(data) - {"name", "description", "render", "conditions", "_path"} - set(SECTION_KEYS)
     if unknown:
         raise UsageError(f"{path}: unknown section(s) {', '.join(sorted(unknown))}; "
-                         f"valid: render, {', '.join(SECTION_KEYS)}")
+                         f"valid: render, conditions, {', '.join(SECTION_KEYS)}")
     render = data.setdefault("render", {})
     for k in render:
         if k not in RENDER_KEYS:
@@ -182,10 +185,12 @@ def _check_names(path, sec, key, values, valid):
 def validate(data: dict, path: str = "suite"):
     """Check names against the registries and values against their ranges."""
     reg = registries()
+    conds = conditions_of(data, path)
     _check_render(path, "render", _render_checked(path, "render", data, {}))
     for sec in SECTION_KEYS:
         for s in sections(data, sec):
-            _validate_section(path, sec, s, {} if sec in NO_RENDER else _render_checked(path, sec, data, s), reg)
+            _validate_section(path, sec, s, {} if sec in NO_RENDER else _render_checked(path, sec, data, s), reg,
+                              conds)
 
 
 def _check_render(path, sec, r):
@@ -199,11 +204,52 @@ def _check_render(path, sec, r):
         raise UsageError(f"{path}: [{sec}] fov must be in [10, 360] deg, got {fov!r}")
 
 
-def _validate_section(path, sec, s, render, reg):
+def conditions_of(data: dict, path: str = "suite") -> dict:
+    """The suite's named conditions (``[conditions]``: name -> effects), canonical, with ``clean`` = none.
+
+    A condition is a table of :mod:`scenes.effects` keys, e.g.
+    ``blur-2 = {blur = [1.0, 3.0]}``; it is laid over the section's own
+    render settings.  Names ``EFFECT-LEVEL`` (a trailing integer strength)
+    give the report's error-against-strength figure its x axis.
+    """
+    raw = data.get("conditions", {})
+    if not isinstance(raw, dict):
+        raise UsageError(f"{path}: [conditions] must be a table of name = {{effect = value, ...}}")
+    out = {CLEAN: {}}
+    for name, eff in raw.items():
+        if not isinstance(eff, dict):
+            raise UsageError(f"{path}: [conditions] {name} must be a table of effects, got {eff!r}")
+        try:
+            out[name] = _effects.effect_settings(**eff)
+        except UsageError as e:
+            raise UsageError(f"{path}: [conditions] {name}: {e}") from None
+    return out
+
+
+def _validate_realistic(path, s, render, reg, conds):
+    sec = "realistic"
+    _check_names(path, sec, "solvers", _as_list(s.get("solvers", ["auto"])), reg["solvers"])
+    _check_names(path, sec, "conditions", _as_list(s.get("conditions", [CLEAN])), list(conds))
+    for scene in _as_list(s.get("scenes", ["room"])):
+        poses = ["default", *scenes.build(scene).variants]
+        _check_names(path, sec, f"poses (scene {scene})", _as_list(s.get("poses", ["default"])), poses)
+    for c in _as_list(s.get("conditions", [CLEAN])):
+        try:
+            render_of({"render": render}, conds[c])
+        except UsageError as e:
+            raise UsageError(f"{path}: [{sec}] condition {c}: {e}") from None
+    mf = s.get("max_field_deg", 85.0)
+    if not isinstance(mf, (int, float)) or isinstance(mf, bool) or not (0.0 < mf < 180.0):
+        raise UsageError(f"{path}: [{sec}] max_field_deg must be in (0, 180) deg, got {mf!r}")
+
+
+def _validate_section(path, sec, s, render, reg, conds=None):
     if sec == "real":
         _validate_real(path, s, reg)
         return
     _check_render(path, sec, render)
+    if sec == "realistic":
+        _validate_realistic(path, s, render, reg, conds if conds is not None else {CLEAN: {}})
     fov = render["fov"]
     _check_names(path, sec, "scenes", _as_list(s.get("scenes", [])), reg["scenes"])
     _check_names(path, sec, "lenses", _as_list(s.get("lenses", [])), list(_lens.MODELS))
@@ -317,6 +363,16 @@ def expand(data: dict) -> list[dict]:
                           "photos": photos, "group": isinstance(entry, list), "calibration": calib,
                           "calibration_fov": float(re_.get("calibration_fov", 180.0)),
                           "max_field_deg": float(re_.get("max_field_deg", 85.0)), "solver": solver})
+    conds = conditions_of(data)
+    for rs in sections(data, "realistic"):
+        base = render_of(data, rs)
+        for scene, lname, pose, cond, solver in itertools.product(
+                _as_list(rs.get("scenes", ["room"])), _as_list(rs.get("lenses", ["equidistant"])),
+                _as_list(rs.get("poses", ["default"])), _as_list(rs.get("conditions", [CLEAN])),
+                _as_list(rs.get("solvers", ["auto"]))):
+            render = render_of({"render": base}, conds[cond])
+            tasks.append({"kind": "realistic", "scene": scene, "lens": lname, "pose": pose, "condition": cond,
+                          **render, "solver": solver, "max_field_deg": float(rs.get("max_field_deg", 85.0))})
     seen, out = set(), []
     for t in tasks:  # the same task listed by two sections runs once
         k = repr(sorted(t.items()))

@@ -142,7 +142,9 @@ def _render_dirs():
 
 def render(cfg):
     """The cached fisheye render of the task's scene through its true lens."""
+    pose = cfg.get("pose")
     return render_fisheye(cfg["scene"], true_lens(cfg), spp=cfg["spp"], seed=cfg["seed"],
+                          pose=None if pose in (None, "default") else pose,
                           cache_dir=_render_dirs(), effects=effects_of(cfg))
 
 
@@ -445,9 +447,43 @@ def task_real(cfg):
         return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
     published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
     images = [pipeline.read_image(repo_path(p)) for p in cfg["photos"]]
+    return photo_record(images, cfg["solver"], published, cfg["max_field_deg"], base)
+
+
+def task_realistic(cfg):
+    """A render with lens and sensor effects treated as a photograph: the pipeline with the command line's
+    defaults on its ``image.png`` (automatic circle, lines, families, flags), scored against the true lens
+    exactly as a real photo is scored against its published calibration (:func:`photo_record`)."""
+    r = render(cfg)
+    truth = true_lens(cfg)
+    rec = photo_record([pipeline.read_image(r["image.png"])], cfg["solver"], truth, cfg["max_field_deg"],
+                       {"n_photos": 1, "outcome": None, "exit_status": None, "reason": None, "flags": []})
+    cx, cy, R = truth.image_circle()[:3]
+    if rec.get("circle_cx") is not None:
+        rec["circle_radius_err_px"] = abs(rec["circle_r"] - float(R))
+    rec["true_circle"] = [float(cx), float(cy), float(R)]
+    rec["silent_failure"] = rec["outcome"] == "ok" and (rec.get("mean_pub_px") or 0.0) > SILENT_FAILURE_PX
+    path = artifact_path("realistic", f"{cfg['scene']}-{cfg.get('pose', 'default')}-{cfg['lens']}-{cfg['size']}-{cfg['condition']}.png")
+    if path and not os.path.exists(path):
+        save_png(path, load_image(r["image.png"]))
+    if path:
+        rec["image_artifact"] = path
+    return rec
+
+
+#: an unflagged result worse than this (mean px against the truth) is a silent failure: the one outcome
+#: the command must never give (issue 13's done-when: "never an unflagged result worse than 2 px")
+SILENT_FAILURE_PX = 2.0
+
+
+def photo_record(images, solver, reference, max_field_deg, base):
+    """One lens from ``images`` by the pipeline with the command line's defaults, scored against the
+    ``reference`` lens (a published calibration, or a render's truth) by
+    :func:`metrics.accuracy.published_score`; a user error is recorded as the command's exit 2."""
+    published = reference
     t0 = time.perf_counter()
     try:
-        cal = calibrate_photos(images, cfg["solver"])
+        cal = calibrate_photos(images, solver)
     except USER_ERRORS as e:  # the command line's "error: ..." and exit code 2
         return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(e),
                 "calibrate_s": time.perf_counter() - t0}
@@ -458,14 +494,14 @@ def task_real(cfg):
     obs = dict(getattr(cal, "observability", None) or {})
     fam = np.asarray(cal.curves.families)
     cx, cy, R = (float(v) for v in cal.circle[:3]) if cal.circle is not None else (None, None, None)
-    score = accuracy.published_score(published, cal.lens, circle=cal.circle, max_field_deg=cfg["max_field_deg"])
+    score = accuracy.published_score(published, cal.lens, circle=cal.circle, max_field_deg=max_field_deg)
     return {**base, "outcome": "flagged" if flagged else "ok", "exit_status": 3 if flagged else 0,
             "reason": "; ".join(flags) if flagged else None, "flags": flags,
             "circle_cx": cx, "circle_cy": cy, "circle_r": R, "circle_method": cal.circle_method,
             "n_curves": len(cal.curves), "n_families": len(set(fam[fam >= 0].tolist())),
             "families": {str(k): int(np.count_nonzero(fam == k)) for k in sorted(set(fam.tolist()))},
             "residual_rms_arcmin": cal.diagnostics.get("residual_rms_arcmin"),
-            "chosen_solver": cal.diagnostics.get("chosen_solver", cfg["solver"]),
+            "chosen_solver": cal.diagnostics.get("chosen_solver", solver),
             "converged": cal.diagnostics.get("converged"),
             "rim_theta_deg": obs.get("rim_theta_deg"), "rim_theta_sigma_deg": obs.get("rim_theta_sigma_deg"),
             "observability": obs, "timings": dict(cal.timings), "calibrate_s": secs,
@@ -480,4 +516,4 @@ def _finite_or_none(v):
 
 
 KINDS = {"calibration": task_calibration, "circle": task_circle, "correction": task_correction,
-         "real": task_real}
+         "real": task_real, "realistic": task_realistic}
