@@ -46,12 +46,21 @@ def pose_arrays(pose):
 # ---------------------------------------------------------------------------
 # walls and lines
 # ---------------------------------------------------------------------------
+#: what a wall is made of (:attr:`Wall.material`)
+MATERIALS = ("emitter", "diffuse", "light")
+
+
 @dataclass
 class Wall:
-    """An emissive parallelogram ``p = c + s ea + t eb``, ``s, t`` in [-1, 1].
+    """A parallelogram ``p = c + s ea + t eb``, ``s, t`` in [-1, 1].
 
-    It emits on the side of ``ea x eb``.  ``layers`` are the
-    :mod:`scenes.plugin` ``linepattern`` layers (wall coordinates).
+    ``material`` ``"emitter"`` (the line-grid scenes): it emits the
+    ``linepattern`` radiance on the side of ``ea x eb``.  ``"diffuse"``: a
+    two-sided diffuse surface whose reflectance is the ``linepattern``
+    texture (a plain float when it has no layers).  ``"light"``: a
+    rectangle area light of constant radiance ``bg`` on the side of
+    ``ea x eb``.  ``layers`` are the :mod:`scenes.plugin` ``linepattern``
+    layers (wall coordinates).
     """
 
     c: np.ndarray
@@ -60,6 +69,7 @@ class Wall:
     bg: float = 0.1
     layers: list = field(default_factory=list)
     name: str = "wall"
+    material: str = "emitter"
 
     @property
     def normal(self):
@@ -76,8 +86,32 @@ class Wall:
         return M
 
     def texture_spec(self) -> dict:
-        return {"c": list(map(float, self.c)), "ea": list(map(float, self.ea)),
-                "eb": list(map(float, self.eb)), "bg": float(self.bg), "layers": self.layers}
+        d = {"c": list(map(float, self.c)), "ea": list(map(float, self.ea)),
+             "eb": list(map(float, self.eb)), "bg": float(self.bg), "layers": self.layers}
+        if self.material != "emitter":   # today's emitter walls keep their spec (and cache keys)
+            d["material"] = self.material
+        return d
+
+    @property
+    def textured(self) -> bool:
+        """True when Mitsuba sees this wall's ``linepattern`` texture (not a plain value)."""
+        return self.material == "emitter" or (self.material == "diffuse" and bool(self.layers))
+
+    def mitsuba_shape(self) -> dict:
+        """The wall as a Mitsuba ``rectangle`` description."""
+        if self.material not in MATERIALS:
+            raise ValueError(f"wall {self.name}: unknown material {self.material!r}")
+        tex = {"type": "linepattern", "spec": json.dumps(self.texture_spec())} if self.textured \
+            else float(self.bg)
+        d = {"type": "rectangle", "to_world": self.to_world()}
+        if self.material == "emitter":
+            d["emitter"] = {"type": "area", "radiance": tex}
+        elif self.material == "light":
+            d["emitter"] = {"type": "area", "radiance": float(self.bg)}
+            d["bsdf"] = {"type": "diffuse", "reflectance": 0.0}
+        else:
+            d["bsdf"] = {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": tex}}
+        return d
 
     def add_lines(self, axis, positions, width, value, lines=None, family=-1, eye=None):
         """Stripes at evenly spaced ``positions`` of wall coordinate ``axis`` ('s' or 't').
@@ -108,7 +142,13 @@ class Wall:
 
 @dataclass
 class Scene:
-    """A scene: walls, straight 3D lines, poses and metadata (all JSON-able)."""
+    """A scene: walls, straight 3D lines, poses and metadata (all JSON-able).
+
+    ``objects`` are other Mitsuba shapes (``{"name", "desc"}``, e.g. the
+    curved clutter's spheres); ``integrator`` is the Mitsuba integrator
+    (None: ``path`` with ``max_depth = 1``, the emitter-only line-grid
+    scenes).
+    """
 
     name: str
     walls: list
@@ -119,6 +159,8 @@ class Scene:
     variants: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     description: str = ""
+    objects: list = field(default_factory=list)
+    integrator: dict | None = None
 
     def __post_init__(self):
         for i, L in enumerate(self.lines):
@@ -132,20 +174,30 @@ class Scene:
         return self.variants[name]
 
     # -- Mitsuba ------------------------------------------------------------
+    def integrator_description(self) -> dict:
+        """The scene's Mitsuba integrator (default ``path``, ``max_depth = 1``: emitters only)."""
+        return dict(self.integrator) if self.integrator else {"type": "path", "max_depth": 1}
+
+    def integrator_label(self) -> str:
+        """The integrator as ``truth.json`` records it."""
+        if not self.integrator:
+            return "path max_depth=1 (emitters only)"
+        d = self.integrator
+        return f"{d['type']} max_depth={d.get('max_depth', -1)} (area lights, diffuse surfaces)"
+
     def mitsuba_description(self, sensor: dict, integrator: dict | None = None) -> dict:
         """The scene as one plain description (see :func:`mitsuba_dict`, :func:`mitsuba_xml`).
 
         ``sensor`` is a sensor description (:mod:`scenes.sensors`); every wall
-        is an emissive ``rectangle`` with a ``linepattern`` radiance.
+        is a ``rectangle`` (:meth:`Wall.mitsuba_shape`), then the ``objects``;
+        the integrator is ``integrator`` or the scene's own.
         """
-        d = {"type": "scene", "integrator": integrator or {"type": "path", "max_depth": 1},
+        d = {"type": "scene", "integrator": integrator or self.integrator_description(),
              "sensor": sensor}
         for i, w in enumerate(self.walls):
-            d[f"wall_{i:03d}_{w.name}"] = {
-                "type": "rectangle", "to_world": w.to_world(),
-                "emitter": {"type": "area",
-                            "radiance": {"type": "linepattern", "spec": json.dumps(w.texture_spec())}},
-            }
+            d[f"wall_{i:03d}_{w.name}"] = w.mitsuba_shape()
+        for o in self.objects:
+            d[f"object_{o['name']}"] = o["desc"]
         return d
 
     def mitsuba_dict(self, mi, sensor: dict, integrator: dict | None = None) -> dict:
@@ -157,9 +209,20 @@ class Scene:
         return mitsuba_xml(self.mitsuba_description(sensor, integrator))
 
     def describe(self) -> dict:
-        return {"name": self.name, "params": self.params, "families": self.families,
-                "lines": self.lines, "pose": self.pose, "variants": self.variants,
-                "extra": self.extra, "description": self.description}
+        d = {"name": self.name, "params": self.params, "families": self.families,
+             "lines": self.lines, "pose": self.pose, "variants": self.variants,
+             "extra": self.extra, "description": self.description}
+        if self.integrator:            # only the lit scenes: today's scenes keep their cache keys
+            d["integrator"] = self.integrator
+        if self.objects:
+            d["objects"] = [{"name": o["name"], "desc": _plain(o["desc"])} for o in self.objects]
+        return d
+
+
+def _plain(desc):
+    """A description with its 4x4 arrays as lists (JSON-able)."""
+    return {k: (_plain(v) if isinstance(v, dict) else v.tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in desc.items()}
 
 
 def grid_positions(half_extent, step, margin=None):
@@ -179,7 +242,8 @@ def grid_positions(half_extent, step, margin=None):
 PLUGIN_TAGS = {"scene": "scene", "path": "integrator", "rectangle": "shape", "area": "emitter",
                "linepattern": "texture", "hdrfilm": "film", "tent": "rfilter", "box": "rfilter",
                "gaussian": "rfilter", "stratified": "sampler", "independent": "sampler",
-               "fisheye": "sensor", "equirect": "sensor", "cylindrical": "sensor", "perspective": "sensor"}
+               "fisheye": "sensor", "equirect": "sensor", "cylindrical": "sensor", "perspective": "sensor",
+               "diffuse": "bsdf", "twosided": "bsdf", "sphere": "shape"}
 
 
 def mitsuba_dict(mi, desc: dict) -> dict:

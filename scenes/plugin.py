@@ -37,7 +37,13 @@ uses them; it also selects the Mitsuba variant (``llvm_ad_rgb`` by default,
     eye they are mirror-symmetric about the line's great circle, so the
     centre of the line's image is its projection (a constant world width on
     an oblique wall shifts the image centre by ~ width_px^2 tan(obliquity) /
-    (4 f), 0.1 px and more for wide near lines).
+    (4 f), 0.1 px and more for wide near lines).  ``glines3`` are ``glines``
+    along any direction of the wall (3D ``origin``, ``along``, ``step``:
+    e.g. tile diagonals).  ``noise`` multiplies the value so far by
+    ``1 + amp * n`` with ``n`` in [-1, 1] a seeded value noise (octaves of
+    world-scale lattices, integer-hashed: a procedural texture of the
+    project, no bitmap); the diffuse walls of the lit scenes use it as
+    their reflectance.
 """
 from __future__ import annotations
 
@@ -270,6 +276,11 @@ def _define_plugins(mi):
                 elif k == "rect":
                     s0, s1, t0, t1 = L["box"]
                     on = (s >= s0) & (s <= s1) & (t >= t0) & (t <= t1)
+                elif k == "glines3":
+                    on = self._glines3(p, L)
+                elif k == "noise":
+                    val = val * (1.0 + L["amp"] * self._noise(s, t, L))
+                    continue
                 else:
                     raise ValueError(f"linepattern: unknown layer kind {k!r}")
                 val = dr.select(on, L["value"], val)
@@ -293,6 +304,52 @@ def _define_plugins(mi):
                 n = dr.cross(a, along)
                 on |= ok & (dr.abs(dr.dot(n, q)) < lim * dr.norm(n) * qn)
             return on
+
+        def _glines3(self, p, L):
+            """``glines`` along ``along`` at ``origin + i * step`` (3D; ``step`` across the lines)."""
+            eye = mi.Vector3f(*L["eye"])
+            along = mi.Vector3f(*L["along"])
+            st = np.asarray(L["step"], float)
+            g = [float(a) for a in st / st.dot(st)]
+            o = L["origin"]
+            x = (p.x - o[0]) * g[0] + (p.y - o[1]) * g[1] + (p.z - o[2]) * g[2]
+            q = mi.Vector3f(p) - eye
+            qn = dr.norm(q)
+            lim = math.sin(0.5 * L["angle"])
+            i0 = dr.round(x)
+            on = dr.full(mi.Bool, False, dr.width(x))
+            for di in (-1.0, 0.0, 1.0):
+                i = i0 + di
+                ok = (i >= 0) & (i <= L["count"] - 1)
+                a = mi.Vector3f(*o) + i * mi.Vector3f(*L["step"]) - eye
+                n = dr.cross(a, along)
+                on |= ok & (dr.abs(dr.dot(n, q)) < lim * dr.norm(n) * qn)
+            return on
+
+        def _noise(self, s, t, L):
+            """Seeded value noise in [-1, 1]: octaves of bilinear, smoothstepped lattices."""
+            tot = dr.zeros(mi.Float, dr.width(s))
+            wsum = 0.0
+            for k, (scale, weight) in enumerate(zip(L["scale"], L["weight"])):
+                u, v = s * (self.la / scale), t * (self.lb / scale)
+                iu, iv = dr.floor(u), dr.floor(v)
+                fu, fv = u - iu, v - iv
+                fu, fv = fu * fu * (3.0 - 2.0 * fu), fv * fv * (3.0 - 2.0 * fv)
+                iu, iv = mi.Int32(iu), mi.Int32(iv)
+                seed = int(L.get("seed", 0)) * 1013 + k * 7919
+
+                def h(a, b, seed=seed):
+                    x = mi.UInt32(a) * 73856093 ^ mi.UInt32(b) * 19349663 ^ mi.UInt32(seed) * 83492791
+                    x = x ^ (x >> 13)
+                    x = x * 1540483477
+                    x = x ^ (x >> 15)
+                    return mi.Float(x & 0xFFFFFF) * (2.0 / 16777216.0) - 1.0
+
+                n0 = h(iu, iv) * (1.0 - fu) + h(iu + 1, iv) * fu
+                n1 = h(iu, iv + 1) * (1.0 - fu) + h(iu + 1, iv + 1) * fu
+                tot += weight * (n0 * (1.0 - fv) + n1 * fv)
+                wsum += weight
+            return tot / wsum
 
         def eval(self, si, active=True):
             v = self._value(si)

@@ -253,7 +253,7 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop):
     truth = {"scene": sc.name, "lens": lens.to_dict(), "pose": pose,
              "circle": [float(v) for v in lens.image_circle()],
              "render": {"size": list(lens.image_size), **settings, "variant": variant_name(),
-                        "integrator": "path max_depth=1 (emitters only)", "crop": list(crop) if crop else None,
+                        "integrator": sc.integrator_label(), "crop": list(crop) if crop else None,
                         "render_seconds": round(t_render, 4), "pixel_convention": "opencv"},
              "scene_params": sc.params, "families": sc.families, "lines": lines}
     if "boards" in sc.extra:

@@ -136,7 +136,8 @@ def line_truth(mi, mscene, scene: Scene, project, centre, image_size, max_step=1
             vis_split = vis
         segs = [px[a:b].round(5).tolist() for a, b in _runs(vis_split) if b - a >= 2]
         out.append({"id": Ln["id"], "family": Ln["family"], "p0": p0.tolist(),
-                    "p1": p1.tolist(), "segments": segs})
+                    "p1": p1.tolist(), "segments": segs,
+                    **{k: Ln[k] for k in ("kind", "group") if k in Ln}})   # the lit scenes' lines
     return out
 
 
