@@ -1,4 +1,7 @@
-"""The scenes: ``room``, ``checker``, ``corridor``, ``lines``, ``darkroom``.
+"""The scenes: ``room``, ``checker``, ``corridor``, ``lines``, ``darkroom`` (the
+line-grid baseline, emitter-only) and the lit ``office`` and ``target``
+(:mod:`scenes.office`, :mod:`scenes.target`: path traced, with step edges,
+clutter and a hand-held board).
 
 Each builder ``build_<name>(px_per_rad=300.0, line_px=2.0, **params)`` returns
 a :class:`scenes.geometry.Scene`; the random ones (``checker``, ``lines``,
@@ -19,6 +22,8 @@ import numpy as np
 
 from core.geometry import rotation
 from scenes.geometry import Scene, Wall, grid_positions, make_pose, pose_from_angles
+from scenes.office import build_office
+from scenes.target import build_target
 
 AXES = np.eye(3)
 FAMILIES_XYZ = {"0": [1.0, 0.0, 0.0], "1": [0.0, 1.0, 0.0], "2": [0.0, 0.0, 1.0]}
@@ -297,12 +302,17 @@ def build_darkroom(px_per_rad=300.0, line_px=2.0, seed=0, rim=0.03, n_curves=14,
                              "curved clutter (circle-by-tangents is expected to fail)")
 
 
+#: the clean line-grid scenes (emitter-only renders, the paper's setting)
+BASELINE = ("room", "checker", "corridor", "lines", "darkroom")
+
 SCENES = {
     "room": build_room,
     "checker": build_checker,
     "corridor": build_corridor,
     "lines": build_lines,
     "darkroom": build_darkroom,
+    "office": build_office,
+    "target": build_target,
 }
 
 
