@@ -12,6 +12,7 @@ mi = pytest.importorskip("mitsuba")
 import scenes  # noqa: E402
 from scenes import render as R  # noqa: E402
 from scenes.export import HERE
+from scenes.library import BASELINE
 from scenes.measure import line_centre_errors  # noqa: E402
 from scenes.plugin import register  # noqa: E402
 
@@ -49,8 +50,9 @@ def test_scene_lines_are_declared_on_walls(name):
             assert abs(abs(d @ np.asarray(sc.families[str(Ln["family"])])) - 1) < 1e-9
     R_ = np.asarray(sc.pose["R_world_from_cam"])
     assert np.allclose(R_ @ R_.T, np.eye(3)) and np.linalg.det(R_) > 0
+    eye = any("eye" in lay for w in sc.walls for lay in w.layers)
     for v in sc.variants.values():   # variants share the camera centre (stripes are symmetric from it)
-        assert np.allclose(v["centre"], sc.pose["centre"])
+        assert np.allclose(v["centre"], sc.pose["centre"]) or not eye   # target: no stripes, poses move
 
 
 def test_room_pose_is_rotated_and_off_centre_with_an_axis_variant():
@@ -69,14 +71,14 @@ def renders(tmp_path_factory):
     cache = tmp_path_factory.mktemp("cache")
     lens = L.preset("equisolid", image_size=(160, 160))
     out = {}
-    for name in scenes.SCENES:
+    for name in BASELINE:   # the lit scenes (path traced): tests/test_scenes_realistic.py
         res = R.render_fisheye(name, lens, spp=16, seed=0, cache_dir=cache,
                                out_dir=tmp_path_factory.mktemp(name))
         out[name] = (res, json.loads(open(res["truth.json"]).read()), _exr(res["image.exr"]))
     return lens, out
 
 
-@pytest.mark.parametrize("name", list(scenes.SCENES))
+@pytest.mark.parametrize("name", BASELINE)
 def test_every_scene_renders_with_truth(renders, name):
     lens, out = renders
     res, truth, img = out[name]
@@ -162,11 +164,13 @@ def test_shipped_xml_files_load_and_are_current(name):
     path = os.path.join(HERE, f"{name}.xml")
     scene = mi.load_file(path)
     sc = R.resolve_scene(name, L.preset("equidistant", image_size=(1024, 1024)))
-    assert len(scene.shapes()) == len(sc.walls)
+    if name in BASELINE:   # Mitsuba merges the lit scenes' plain diffuse rectangles into meshes
+        assert len(scene.shapes()) == len(sc.walls)
     assert type(scene.sensors()[0]).__name__ == "FisheyeSensor"
     specs = [json.loads(e.get("value")) for e in ET.parse(path).iter("string") if e.get("name") == "spec"]
-    assert len(specs) == len(sc.walls)
-    for got, w in zip(specs, sc.walls):
+    textured = [w for w in sc.walls if w.textured]   # plain walls have a float, not a linepattern
+    assert len(specs) == len(textured)
+    for got, w in zip(specs, textured):
         want = w.texture_spec()
         assert np.allclose(got["c"] + got["ea"] + got["eb"], want["c"] + want["ea"] + want["eb"])
         assert len(got["layers"]) == len(want["layers"])
