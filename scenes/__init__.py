@@ -4,7 +4,9 @@ Python API
 ----------
 ``scenes.SCENES``
     name -> builder: ``room``, ``checker``, ``corridor``, ``lines``,
-    ``darkroom`` (:mod:`scenes.library`); ``scenes.build(name, **params)``
+    ``darkroom`` (:mod:`scenes.library`, the line-grid baseline
+    ``scenes.library.BASELINE``), ``office`` and ``target`` (lit, path
+    traced: :mod:`scenes.office`, :mod:`scenes.target`); ``scenes.build(name, **params)``
     gives a :class:`scenes.geometry.Scene` (walls, 3D lines with endpoints
     in world coordinates, line families, default pose and named pose
     variants such as ``"axis"``).
@@ -47,8 +49,11 @@ truth.json schema
 "circle": [cx, cy, R], "render": {size, spp, seed, filter, sampler, noise,
 vignetting, ...}, "scene_params", "families": {"<id>": [dx, dy, dz]},
 "lines": [{"id", "family", "p0", "p1", "segments": [[[u, v], ...], ...]}]}``,
-plus ``boards`` (checker: pose, inner corners in world and pixels) and
-``curves`` (darkroom clutter).  Camera frame: x right, y down, z forward;
+plus ``boards`` (checker, target: pose, inner corners in world and pixels) and
+``curves`` (darkroom clutter); the lit scenes' lines also carry ``kind``
+(``stripe`` / ``edge``) and ``group``, and their truth has ``curved`` (spheres:
+centre, radius; not lines), ``clutter_families``, ``groups`` and (target)
+``tilt_poses``.  Camera frame: x right, y down, z forward;
 pixels in OpenCV convention.
 """
 from scenes.library import SCENES, build
