@@ -336,7 +336,8 @@ def test_suite_keys_reach_the_task_and_its_render(tmp_path, monkeypatch):
     assert tasks[0]["housing"] == "grey" and tasks[0]["blur"] == [0.5, 2.0] and tasks[0]["jpeg"] == 90
     assert tasks[1]["housing"] == "grey" and "blur" not in tasks[1]
     for name in ("ci", "default"):           # built-in suites carry no effect keys: their tasks are those of old
-        assert not any(set(t) & set(E.KEYS) for t in S.expand(S.load_suite(name)))
+        # (the default suite's realistic slice carries its conditions' effects by design)
+        assert not any(set(t) & set(E.KEYS) for t in S.expand(S.load_suite(name)) if t["kind"] != "realistic")
     assert T.true_lens(tasks[0]).image_size == (64, 41)                # cropped: 64 x round(64 * 480 / 748)
     monkeypatch.setenv("HARNESS_RENDER_CACHE", str(tmp_path / "cache"))
     res = T.render(tasks[0])

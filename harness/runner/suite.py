@@ -1,6 +1,6 @@
 """Suites: TOML files that expand into the tasks of a run.
 
-A suite has up to four sections, each a cartesian product::
+A suite has up to five sections, each a cartesian product::
 
     name = "default"
     [render]                       # shared by every task
@@ -41,6 +41,18 @@ A suite has up to four sections, each a cartesian product::
     camera = "urban_back"          # label (default: the calibration's folder name)
     calibration_fov = 180.0        # FOV the published lens is loaded with (covers 2 max_field_deg)
     max_field_deg = 85.0           # scored up to this field angle
+
+    [conditions]                   # named sets of render effects (scenes.effects), for [realistic]
+    "blur-2" = {blur = [1.0, 3.0]} # EFFECT-LEVEL: the report's strength axis; "clean" is always defined
+    all = {housing = "grey", sensor_format = "cropped", jpeg = 85}
+
+    [realistic]                    # a render treated as a photograph: the command's pipeline, scored
+    scenes = ["office"]            # against the true lens as [real] is against the published one
+    lenses = ["equisolid"]
+    poses = ["default", "axis"]    # the scene's named poses
+    conditions = ["clean", "blur-2", "all"]
+    solvers = ["auto", "paper+manhattan"]
+    max_field_deg = 85.0
 
 A section may be repeated as an array of tables (``[[calibration]]``) and
 may override ``size``, ``spp``, ``seed`` and ``lens_fov`` (the ground-truth
