@@ -85,6 +85,7 @@ from core.geometry import (
     vanishing_directions,
 )
 from core.lens import MODELS, LensModel, LensSpecError
+from solvers.grid import board_residuals
 from solvers.objective import (
     MERGE_TOL_DEG,
     ORTH_CAP_DEG,
@@ -302,7 +303,7 @@ class _Problem:
     """The least-squares problem of one fit: the lens, the centre and the structures' rotations."""
 
     def __init__(self, cls, pk, image_size, circle, nm, refine_centre, residual, fov_deg, fov_weight,
-                 manhattan_mode, manhattan_weight):
+                 manhattan_mode, manhattan_weight, boards=(), grid_weight=1.0):
         self.cls, self.pk, self.image_size = cls, pk, image_size
         self.cx0, self.cy0, self.R = circle
         self.nm, self.nc = nm, (2 if refine_centre else 0)
@@ -315,6 +316,8 @@ class _Problem:
         self.frames, self.alpha0 = [], []
         self.ref_poles, self.ref_vd = None, None
         self.s0 = 1.0
+        self.boards, self.grid_weight = list(boards or ()), float(grid_weight)
+        self._grid_key, self._grid, self._poses = None, None, {}
 
     # -- parameters
     def model_of(self, x):
@@ -391,6 +394,12 @@ class _Problem:
         if self.fov_deg is not None:
             rr, _ = m.rays(self.rim_u, self.rim_v)
             out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(self.fov_deg) / 2
+        if self.boards:  # the planar-grid term: each board's pose eliminated (solvers.grid); it depends on
+            key = x[:self.nm + self.nc].tobytes()  # the lens alone, not on the structures' rotations
+            if key != self._grid_key:
+                self._grid_key = key
+                self._grid = board_residuals(m, self.boards, pixel=self.residual == "pixel", poses=self._poses)
+            out["grid"] = self._grid
         return out
 
     def fun(self, x):
@@ -401,6 +410,8 @@ class _Problem:
             parts.append(self.mweight * math.sqrt(N) * t["orth"] / self.s0)
         if self.fov_deg is not None:
             parts.append(self.fov_weight * math.sqrt(N / len(self.rim_u)) * t["rim"] / self.s0)
+        if "grid" in t:
+            parts += [self.grid_weight * r.ravel() for r, _ in t["grid"]]
         return np.concatenate(parts)
 
     def solve(self, xm, bounds_of, tol, max_nfev, q=None):
@@ -452,7 +463,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
                max_points_per_curve=None, x0=None, max_nfev=400, robust_rounds=4, robust_scale=3.0,
                tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
                orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
-               max_structure_rounds=5, reject_rim=True) -> FitResult:
+               max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
@@ -511,6 +522,12 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         Most refits while the chosen constraints change.
     reject_rim : bool
         Leave out rim arcs (:func:`rim_arcs`).
+    boards : list of solvers.grid.Board or None
+        Checkerboards whose corners join the fit (the planar-grid term:
+        each board's corner rays ``∝ R (i, j, 0) + t``, its pose eliminated,
+        :func:`solvers.grid.board_residuals`), each corner's two residual
+        components (px, or rad with ``residual="angle"``) times
+        ``grid_weight``, beside the curves' points.  None or empty: no term.
 
     Returns
     -------
@@ -540,7 +557,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     xm0 = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom) if x0 is None else x0, float)
     nm = len(xm0)
     prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, refine_centre, residual, fov_deg, fov_weight,
-                    manhattan_mode, manhattan_weight)
+                    manhattan_mode, manhattan_weight, boards, grid_weight)
     fam_group = np.array([g for g, _ in names], int)
 
     def bounds_of(nm_, nc_, nq_):
@@ -701,6 +718,12 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         "params": params, "x": x_sol.tolist(),
         "multistart": starts,
     }
+    if prob.boards:
+        diag["grid"] = {"n_boards": len(prob.boards), "weight": prob.grid_weight, "boards": [
+            {"group": int(b.group), "n_corners": len(b.corners), "invalid": inv,
+             "rms_px" if residual == "pixel" else "rms_rad": float(np.sqrt(np.mean(np.sum(r ** 2, 1)))),
+             "max_px" if residual == "pixel" else "max_rad": float(np.max(np.hypot(r[:, 0], r[:, 1])))}
+            for b, (r, inv) in zip(prob.boards, t["grid"])]}
     ok_costs = [s["cost"] for s in starts if "cost" in s]
     if ok_costs:
         diag["multistart_cost_spread"] = float(max(ok_costs) - min(ok_costs))

@@ -25,6 +25,7 @@ import numpy as np
 from core.errors import UsageError
 from core.geometry import ARCMIN, best_rotation, disc_grid, field_angle, great_circle_residuals, ray_angle, valley_map
 from solvers.floor import fit_member
+from solvers.grid import grid_chi2
 from solvers.objective import family_directions
 
 
@@ -208,7 +209,7 @@ def structure_pairs(curves, diagnostics):
     return pairs, out
 
 def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0, family=None,
-                 max_points=VALLEY_FAMILY_POINTS):
+                 max_points=VALLEY_FAMILY_POINTS, boards=None):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
     The one degeneracy of straightness is global and curved, so no local
@@ -224,7 +225,9 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     enough to follow the valley; given ``family`` (the fit's zoo family), the
     valley is also charged what that family cannot follow
     (:func:`family_miss`): a one-parameter lens cannot bend along it, so for
-    it straightness does close the valley.  The admissible interval is where it rises by at most
+    it straightness does close the valley.  Checkerboards (``boards``, the fit's planar-grid
+    term) are charged what their lattices cannot follow (:func:`solvers.grid.grid_chi2`, divided
+    by ``inflate`` too).  The admissible interval is where it rises by at most
     :data:`VALLEY_CHI2` (2 sigma), its ends found by bisection.
 
     Returns
@@ -242,9 +245,12 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
     miss = None if family is None else family_miss(lens, family, pts, d, diagnostics, max_points)
+    grid = grid_chi2(lens, boards, inflate) if boards else None
 
     def chi2(a):
         c = 0.0 if miss is None else miss(a)
+        if grid is not None:
+            c += grid(a)
         if pairs:
             labels = sorted({f for p in pairs for f in p})
             v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)

@@ -29,6 +29,7 @@ from core.errors import UsageError
 from solvers import extract, registry
 from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
+from solvers.grid import board_residuals, detect_boards
 from solvers.observability import (
     judge,
     lens_disagreement,
@@ -44,6 +45,11 @@ DEFAULT_SOLVER = "paper+manhattan"
 
 #: the solver that chooses the lens family by the data (:mod:`solvers.selection`)
 AUTO = "auto"
+
+#: a detected board whose corners the fitted lens misses by more than this (RMS px, its pose fitted) is
+#: dropped and the lens fitted again: a bent target or a wrong detection (measured on the urban photos'
+#: hand-held paper boards: 0.29-0.57 px)
+GRID_REJECT_PX = 2.0
 
 #: the solver of ``python -m harness calibrate PHOTO`` with nothing else given
 COMMAND_SOLVER = AUTO
@@ -289,7 +295,7 @@ def combine_circles(found):
 
 def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
               fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
-              holdout=0.0, check=True, observe=True, seed=0) -> Calibration:
+              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
 
     Parameters
@@ -341,6 +347,16 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     observe : bool
         Propagate the fit's uncertainty (:func:`observability`) and flag what
         the data cannot determine (:func:`judge`).
+    grid : bool or None
+        Look for a checkerboard in each photo (:func:`solvers.grid.detect_boards`)
+        and fit its corners as a planar lattice with the lines (the fit's
+        ``boards``; the detections and their residuals at the result in
+        ``diagnostics['boards']``).  None: with ``observe`` (the command's
+        path; the suite's render tasks, which measure accuracy against the
+        truth with ``observe=False``, stay as they were).  Photos without a
+        board: no change.
+    boards : list of solvers.grid.Board, optional
+        Checkerboards already found (the detection is skipped; with curves too).
     seed : int
         Seed of the RANSAC steps and of the held-out split.
 
@@ -392,7 +408,18 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         circ, method = tuple(curves.circle), "truth"
     t["lines_s"] = time.perf_counter() - t0
 
+    boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
+    if not boards and (observe if grid is None else grid) and images is not None and extracted:
+        t0 = time.perf_counter()
+        for k, im in enumerate(images):
+            found, log = detect_boards(im, group=k)
+            boards += found
+            grid_log.append(log)
+        t["grid_s"] = time.perf_counter() - t0
+
     def fit(cs, name=solver, **extra):
+        if boards:
+            extra = {"boards": boards, **extra}
         fitted, held = split_holdout(cs, holdout, seed)
         if check:
             check_degenerate(fitted, name, _centre(cs, circ))
@@ -414,10 +441,10 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         F = residual_correlation(res.lens, fitted, res.diagnostics)
         o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=sc)
         o.update(residual_correlation=F, circle_centre_sigma_px=sc)
-        o.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F, family=family))
+        o.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F, family=family, boards=boards))
         if family is not None:  # the structure's own view of the valley, whatever the family and the prior
             o["structure_valley_open"] = bool(valley_probe(res.lens, fitted, res.diagnostics, None,
-                                                           inflate=F)["a_range_open"])
+                                                           inflate=F, boards=boards)["a_range_open"])
         return o
 
     def select(cs):
@@ -467,6 +494,13 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
 
     t0 = time.perf_counter()
     res, fitted, held, auto = run(curves)
+    rejected = []
+    if boards:  # a board whose lattice the fitted lens misses is no flat lattice (or a wrong detection)
+        rms = [float(np.sqrt(np.mean(np.sum(r ** 2, 1)))) for r, _ in board_residuals(res.lens, boards)]
+        rejected = [{**b.to_dict(), "rms_px": v} for b, v in zip(boards, rms) if v > GRID_REJECT_PX]
+        if rejected:
+            boards[:] = [b for b, v in zip(boards, rms) if v <= GRID_REJECT_PX]
+            res, fitted, held, auto = run(curves)
     t["solve_s"] = time.perf_counter() - t0
     first = None
     if refine and extracted:
@@ -480,6 +514,10 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                                       for g in range(curves.n_groups)])
         res, fitted, held, auto = run(curves)
         t["refine_s"] = time.perf_counter() - t0
+    if grid_log:
+        res.diagnostics["boards"] = {
+            "n_boards": len(boards), "detection": grid_log, "rejected": rejected, "reject_px": GRID_REJECT_PX,
+            "boards": [b.to_dict(r) for b, (r, _) in zip(boards, board_residuals(res.lens, boards))]}
     obs = {}
     if observe:
         t0 = time.perf_counter()

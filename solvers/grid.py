@@ -1,0 +1,305 @@
+"""A checkerboard's own grid as a calibration cue: its corners form a planar lattice.
+
+Straightness and orthogonality leave one global degeneracy, the valley
+``diag(a, a, 1)`` on the rays (:func:`core.geometry.valley_map`): a linear map of
+the rays keeps every great circle and every homography of a plane.  A board's
+corners say more: the ray of corner ``(i, j)`` is ``∝ R (i, j, 0) + t`` for one
+pose ``(R, t)`` per board (the squares are square and equal), which the valley
+breaks unless the board faces the camera.
+
+* :func:`detect_boards`: the inner corners of a checkerboard and their grid
+  indices, found directly in the fisheye photo
+  (``cv2.findChessboardCornersSBWithMeta``, partial boards allowed, a few
+  minimal pattern sizes tried, the largest detection kept) and checked
+  (:func:`grid_consistent`: every row and column of the grid a smooth curve).
+* :func:`board_residuals`: for a lens, each board's pose fitted to its
+  corners' rays (a homography by DLT, made a rotation, then Gauss-Newton on
+  the angular residual, in each corner's pixel units) and the corners'
+  residuals (px): the planar-grid term of :func:`solvers.fit.fit_curves`
+  (``boards=``), the pose eliminated at every evaluation (variable
+  projection, so the fit's vector and its covariance keep their layout).
+* :func:`grid_chi2`: the same residuals along the valley, for
+  :func:`solvers.observability.valley_probe`.
+
+No board found: nothing changes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from core.geometry import valley_map
+
+#: minimal inner-corner pattern sizes tried (``CALIB_CB_LARGER`` lets a detection grow past them)
+DETECT_SIZES = ((9, 6), (7, 5), (5, 4))
+#: a grid row or column may leave a cubic in its index by at most this fraction of its spacing
+#: (measured: 0.11 on the urban photos' boards, 0.27 for a misordered 3x4 detection)
+#: (perspective and the lens bend and stretch a row smoothly; a misordered corner jumps by a square)
+SMOOTH_FRAC = 0.2
+#: at least this many corners make a board (a few rows of a few corners say little of the scale)
+MIN_CORNERS = 20
+#: pixel step of the finite differences of a corner's pixel scale
+SCALE_STEP_PX = 0.5
+
+
+@dataclass
+class Board:
+    """One detected checkerboard: ``corners`` (n, 2) px, ``ij`` (n, 2) grid indices (column, row; one
+    square a unit), ``group`` the photo, ``pattern`` (columns, rows) of the detected inner corners."""
+
+    corners: np.ndarray
+    ij: np.ndarray
+    group: int = 0
+    pattern: tuple = (0, 0)
+
+    def to_dict(self, residual_px=None) -> dict:
+        d = {"group": int(self.group), "pattern": [int(v) for v in self.pattern], "n_corners": len(self.corners),
+             "corners": np.round(self.corners, 3).tolist(), "ij": self.ij.astype(int).tolist()}
+        if residual_px is not None:
+            r = np.hypot(residual_px[:, 0], residual_px[:, 1])
+            d.update(rms_px=float(np.sqrt(np.mean(r ** 2))), max_px=float(np.max(r)))
+        return d
+
+
+def _grey8(image):
+    """The image as 8-bit grey (any depth, grey or BGR)."""
+    g = image if image.ndim == 2 else cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2GRAY)
+    if g.dtype == np.uint8:
+        return g
+    if g.dtype.kind == "f":
+        return np.clip(np.nan_to_num(g) * 255.0 + 0.5, 0, 255).astype(np.uint8)
+    return (g.astype(np.float64) * (255.0 / np.iinfo(g.dtype).max) + 0.5).astype(np.uint8)
+
+
+def grid_consistent(corners, shape, frac=SMOOTH_FRAC):
+    """Whether a detection's corners, a ``shape = (rows, cols)`` grid in row-major order, are one lattice.
+
+    Every row and column of at least four corners must follow a cubic in its
+    index (a quadratic for four) (perspective and the lens bend and stretch a row smoothly; a
+    misordered corner jumps by a square) to within ``frac`` of its median
+    spacing, and no two neighbours may be closer than 2 px.  Returns
+    ``(ok, reason)``.
+    """
+    rows, cols = shape
+    P = np.asarray(corners, float).reshape(rows, cols, 2)
+    for name, Q in (("row", P), ("column", P.transpose(1, 0, 2))):
+        n = Q.shape[1]
+        d = np.diff(Q, axis=1)
+        step = np.hypot(d[..., 0], d[..., 1])
+        if np.any(step < 2.0):
+            return False, f"corners closer than 2 px along a {name}"
+        if n < 4:
+            continue
+        k = np.arange(n, dtype=float)
+        V = np.vander(k, min(4, n - 1))  # a cubic (a quadratic for four corners)
+        coef = np.linalg.lstsq(V, Q.transpose(1, 0, 2).reshape(n, -1), rcond=None)[0]
+        dev = np.abs(V @ coef - Q.transpose(1, 0, 2).reshape(n, -1)).reshape(n, -1, 2)
+        worst = float(np.max(np.hypot(dev[..., 0], dev[..., 1]).max(0) / np.median(step, axis=1)))
+        if worst > frac:
+            return False, f"a {name} leaves a cubic by {worst:.2f} of its spacing (> {frac})"
+    return True, ""
+
+
+def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS):
+    """The checkerboard of a fisheye photo, with its corners' grid indices: ``(boards, log)``.
+
+    Each minimal pattern size of ``sizes`` is tried with
+    ``cv2.findChessboardCornersSBWithMeta`` (exhaustive, sub-pixel accurate,
+    ``CALIB_CB_LARGER``: a partly hidden or larger board is found as the
+    grid actually seen); detections failing :func:`grid_consistent` are
+    rejected and the largest one left is kept (one board a photo).
+
+    Returns
+    -------
+    boards : list of Board (empty or one)
+    log : list of dict, one per size tried (``size``, ``found``, ``n``, ``why``)
+    """
+    g = _grey8(np.asarray(image))
+    flags = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_LARGER
+    best, log = None, []
+    for size in sizes:
+        ok, c, meta = cv2.findChessboardCornersSBWithMeta(g, tuple(int(v) for v in size), flags)
+        row = {"size": [int(v) for v in size], "found": bool(ok)}
+        if ok and c is not None and meta is not None:
+            rows, cols = meta.shape[:2]
+            c = np.asarray(c, float).reshape(-1, 2)
+            row["n"] = len(c)
+            good, why = (False, "corner count does not match the grid") if len(c) != rows * cols else \
+                grid_consistent(c, (rows, cols))
+            if good and len(c) < min_corners:
+                good, why = False, f"fewer than {min_corners} corners"
+            row["accepted"] = bool(good)
+            if why:
+                row["why"] = why
+            if good and (best is None or len(c) > len(best.corners)):
+                k = np.arange(rows * cols)
+                best = Board(c, np.stack([k % cols, k // cols], 1).astype(float), int(group), (cols, rows))
+        log.append(row)
+    return ([best] if best is not None else []), log
+
+
+# -- the planar-grid residual --------------------------------------------------------------
+
+def _tangent_basis(r):
+    """Two unit vectors orthogonal to each ray (rows of ``r``) and to each other."""
+    a = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
+    e1 = np.cross(r, a)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    return e1, np.cross(r, e1)
+
+
+def _rotvec(w):
+    """Rotation matrix of the rotation vector ``w`` (Rodrigues)."""
+    th = float(np.linalg.norm(w))
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]], float)
+    if th < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + math.sin(th) / th * K + (1 - math.cos(th)) / th ** 2 * (K @ K)
+
+
+def _dlt_pose(rays, ij):
+    """A start pose from the homography ``ray ∝ H (i, j, 1)`` (DLT), made a rotation: ``(R, t)``."""
+    x = np.column_stack([ij, np.ones(len(ij))])
+    # normalise the board coordinates for a well-conditioned DLT
+    m, s = ij.mean(0), max(float(np.std(ij)), 1e-9)
+    T = np.array([[1 / s, 0, -m[0] / s], [0, 1 / s, -m[1] / s], [0, 0, 1]])
+    xn = x @ T.T
+    A = np.zeros((2 * len(x), 9))
+    e1, e2 = _tangent_basis(rays)
+    for k, e in enumerate((e1, e2)):  # e . (H x) = 0 for both tangent directions
+        A[k::2] = (e[:, :, None] * xn[:, None, :]).reshape(len(x), 9)
+    H = np.linalg.svd(A)[2][-1].reshape(3, 3) @ T
+    if np.sum(np.einsum("ni,ni->n", rays, x @ H.T)) < 0:
+        H = -H
+    lam = 2.0 / (np.linalg.norm(H[:, 0]) + np.linalg.norm(H[:, 1]))
+    r1, r2, t = lam * H[:, 0], lam * H[:, 1], lam * H[:, 2]
+    U, _, Vt = np.linalg.svd(np.column_stack([r1, r2, np.cross(r1, r2)]))
+    R = U @ Vt
+    if np.linalg.det(R) < 0:
+        R = U @ np.diag([1, 1, -1]) @ Vt
+    return R, t
+
+
+def fit_pose(rays, ij, scale, iters=30, start=None):
+    """The pose ``(R, t)`` that best explains one board's corner ``rays``, and the residuals (px).
+
+    Minimises ``sum_k |tan-plane offset of R (i, j, 0) + t from ray k| / scale_k``
+    (``scale_k`` rad per px at the corner: the residual in pixels) by
+    Gauss-Newton from :func:`_dlt_pose` (or from ``start``, a pose ``(R, t)``
+    near the answer: the previous evaluation's), to convergence (a smooth
+    function of the rays, as the fit's finite differences need).
+
+    Returns
+    -------
+    R, t, residual (n, 2) px
+    """
+    X = np.column_stack([ij, np.zeros(len(ij))])
+    e1, e2 = _tangent_basis(rays)
+    E = np.stack([e1, e2], 1)  # (n, 2, 3)
+    w = 1.0 / scale
+
+    def resid(R, t):
+        p = X @ R.T + t
+        rp = np.einsum("ni,ni->n", rays, p)
+        return p, rp, np.einsum("nki,ni->nk", E, p) / rp[:, None] * w[:, None]
+
+    R, t = _dlt_pose(rays, ij) if start is None else start
+    p, rp, res = resid(R, t)
+    if start is not None and not np.all(rp > 0):
+        R, t = _dlt_pose(rays, ij)
+        p, rp, res = resid(R, t)
+    cost = float(np.sum(res ** 2))
+    for _ in range(iters):
+        ep = np.einsum("nki,ni->nk", E, p)
+        D = (E - (ep / rp[:, None])[:, :, None] * rays[:, None, :]) / rp[:, None, None] * w[:, None, None]
+        # d res / d omega (R <- exp(omega) R moves p by omega x (p - t)): (p - t) x D
+        J = np.concatenate([np.cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
+        A = J.T @ J
+        delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), J.T @ res.reshape(-1))
+        for _half in range(8):
+            R2, t2 = _rotvec(delta[:3]) @ R, t + delta[3:]
+            p2, rp2, res2 = resid(R2, t2)
+            c2 = float(np.sum(res2 ** 2)) if np.all(rp2 > 0) else math.inf
+            if c2 <= cost:
+                break
+            delta = 0.5 * delta
+        else:
+            break
+        done = cost - c2 <= 1e-15 * max(cost, 1e-300) or np.linalg.norm(delta) <= 1e-13 * (1 + np.linalg.norm(t))
+        R, t, p, rp, res, cost = R2, t2, p2, rp2, res2, c2
+        if done:
+            break
+    return R, t, res
+
+
+def corner_scale(rays_at, corners, step=SCALE_STEP_PX):
+    """Radians per pixel at each corner: ``sqrt |dr/du x dr/dv|`` (forward differences) of the ray function
+    ``rays_at(pixels) -> (rays, ok)``; the median where undefined."""
+    r0, ok0 = rays_at(corners)
+    ru, oku = rays_at(corners + [step, 0.0])
+    rv, okv = rays_at(corners + [0.0, step])
+    s = np.sqrt(np.linalg.norm(np.cross(ru - r0, rv - r0), axis=1)) / step
+    good = ok0 & oku & okv & np.isfinite(s) & (s > 0)
+    fill = float(np.median(s[good])) if np.any(good) else 1.0
+    return r0, ok0, np.where(good, s, fill)
+
+
+def board_residuals(model, boards, pixel=True, poses=None):
+    """Each board's corner residuals (n, 2) under ``model`` (px with ``pixel``, else radians), pose fitted.
+
+    Corners whose ray is undefined get a zero residual (their count is
+    ``invalid``).  ``poses``: a dict kept between calls, each board's last
+    pose (the start of its next fit).  Returns a list of ``(residual, invalid count)``.
+    """
+    out = []
+    for k, b in enumerate(boards):
+        r0, ok, s = corner_scale(lambda q: model.unproject(q), b.corners)
+        if not pixel:
+            s = np.ones_like(s)
+        res = np.zeros((len(b.corners), 2))
+        if np.count_nonzero(ok) >= 6:
+            Rb, tb, res_ok = fit_pose(r0[ok], b.ij[ok], s[ok], start=None if poses is None else poses.get(k))
+            res[ok] = res_ok
+            if poses is not None:
+                poses[k] = (Rb, tb)
+        out.append((res, int(np.count_nonzero(~ok))))
+    return out
+
+
+def grid_chi2(lens, boards, inflate=1.0):
+    """What the boards charge a move along the valley to ``a``: a function ``a -> chi2`` (0 at ``a = 1``).
+
+    The corners' rays (and those half a pixel off, for the pixel scale) by
+    ``lens`` are mapped by :func:`core.geometry.valley_map`; each board's pose
+    is refitted (:func:`fit_pose`) and the rise of the sum of squared pixel
+    residuals is charged in units of their variance at ``a = 1``
+    (per component, ``2n - 6`` degrees of freedom a board), divided by
+    ``inflate`` (the residuals' correlation).
+    """
+    data = []
+    for b in boards:
+        q = np.asarray(b.corners, float)
+        _, ok, _ = corner_scale(lambda p: lens.unproject(p), q)
+        if np.count_nonzero(ok) >= 6:
+            data.append((q[ok], b.ij[ok]))
+    if not data:
+        return None
+
+    def sums(a):
+        out = []
+        for q, ij in data:
+            r, _, s = corner_scale(lambda p: (valley_map(lens.unproject(p)[0], a), np.ones(len(p), bool)), q)
+            out.append(float(np.sum(fit_pose(r, ij, s)[2] ** 2)))
+        return np.array(out)
+
+    base = sums(1.0)
+    dof = np.array([max(2 * len(q) - 6, 1) for q, _ in data], float)
+    var = np.maximum(base / dof, 1e-12)
+
+    def chi2(a):
+        return float(np.sum((sums(a) - base) / var)) / float(inflate)
+
+    return chi2

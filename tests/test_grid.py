@@ -1,0 +1,116 @@
+"""A checkerboard's grid as a cue (solvers.grid): its detection in a fisheye image and the planar-lattice
+term of the fit, against ground truth with stated tolerances; no board = no change."""
+import numpy as np
+
+from core import lens
+from core.geometry import euler_rotation
+from metrics.accuracy import angular_error
+from solvers import pipeline
+from solvers.grid import Board, board_residuals, detect_boards
+from solvers.oracle import from_truth, synthetic_room
+
+from .synth import synth_room
+
+#: the test board: inner corners (columns, rows), square (m), centre and tilt (deg) in the camera frame
+PATTERN, SQUARE, CENTRE, TILT = (8, 6), 0.1, (0.35, 0.1, 0.9), (35.0, -25.0, 10.0)
+
+
+def _board_frame():
+    R = euler_rotation("zxy", TILT[::-1])
+    return R, np.asarray(CENTRE, float)
+
+
+def _lattice():
+    cols, rows = PATTERN
+    j, i = np.mgrid[0:rows, 0:cols]
+    return np.stack([i.ravel(), j.ravel()], 1).astype(float)
+
+
+def _corners_world(ij):
+    R, c = _board_frame()
+    xy = (ij - (np.asarray(PATTERN) - 1) / 2.0) * SQUARE
+    return np.column_stack([xy, np.zeros(len(xy))]) @ R.T + c
+
+
+def _board_image(m, ss=3):
+    """A fisheye image of the board on a grey wall: each (supersampled) pixel's ray met with the board's plane."""
+    w, h = m.image_size
+    uu, vv = np.meshgrid((np.arange(w * ss) + 0.5) / ss - 0.5, (np.arange(h * ss) + 0.5) / ss - 0.5)
+    d, ok = m.unproject(np.stack([uu.ravel(), vv.ravel()], 1))
+    R, c = _board_frame()
+    n = R[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (c @ n) / (d @ n)
+        q = (d * s[:, None] - c) @ R  # board coordinates (m)
+    a, b = q[:, 0] / SQUARE + PATTERN[0] / 2.0 + 0.5, q[:, 1] / SQUARE + PATTERN[1] / 2.0 + 0.5
+    inside = ok & (s > 0) & (a >= 0) & (a < PATTERN[0] + 1) & (b >= 0) & (b < PATTERN[1] + 1)
+    margin = ok & (s > 0) & (a >= -1) & (a < PATTERN[0] + 2) & (b >= -1) & (b < PATTERN[1] + 2)
+    black = (np.floor(a) + np.floor(b)) % 2 == 0
+    g = np.where(ok, 110.0, 0.0)
+    g = np.where(margin, 230.0, g)
+    g = np.where(inside & black, 25.0, g)
+    g = np.where(inside & ~black, 230.0, g)
+    img = g.reshape(h * ss, w * ss).reshape(h, ss, w, ss).mean(axis=(1, 3))
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+
+
+def test_a_board_in_a_fisheye_image_is_found_with_its_grid():
+    m = lens.preset("equisolid", (384, 384), 185.0)
+    boards, log = detect_boards(_board_image(m))
+    assert len(boards) == 1, log
+    b = boards[0]
+    truth, ok = m.project(_corners_world(_lattice()))
+    assert np.all(ok)
+    # every detected corner is a true corner: nearest true corner within 0.3 px (measured max 0.12 px)
+    dist = np.linalg.norm(b.corners[:, None, :] - truth[None], axis=2)
+    k = np.argmin(dist, axis=1)
+    assert len(b.corners) >= 30 and len(set(k.tolist())) == len(k)   # measured 48: all of them
+    assert np.max(dist[np.arange(len(k)), k]) < 0.3
+    # and its grid indices are the true ones up to a symmetry of the lattice (a signed permutation + shift)
+    tij = _lattice()[k]
+    A = np.linalg.lstsq(np.column_stack([b.ij, np.ones(len(k))]), tij, rcond=None)[0]
+    assert np.allclose(np.abs(A[:2]).sum(0), 1.0) and np.allclose(np.column_stack([b.ij, np.ones(len(k))]) @ A, tij)
+    # the true lens explains the corners as one planar lattice (measured 0.03 px rms)
+    (res, inv), = board_residuals(m, boards)
+    assert inv == 0 and np.sqrt(np.mean(np.sum(res ** 2, 1))) < 0.15
+
+
+def test_no_board_no_detection():
+    m = lens.preset("equisolid", (256, 256), 185.0)
+    boards, log = detect_boards(synth_room(m, noise=2.0, seed=0).image)
+    assert boards == [] and all(not r.get("accepted") for r in log)
+
+
+def test_the_grid_closes_the_valley_of_a_room_seen_along_its_axes():
+    # the room seen along its axes leaves the valley open (tests/test_observability.py); one tilted
+    # board's corners (0.1 px noise), fitted as a planar lattice with the lines, settle the scale
+    m = lens.preset("equisolid", (384, 384), 185.0)
+    cs = from_truth(synthetic_room(m, rotation_deg=(0.0, 0.0, 0.0)), sigma_px=0.1, seed=0)
+    truth, ok = m.project(_corners_world(_lattice()))
+    assert np.all(ok)
+    noisy = truth + np.random.default_rng(3).normal(0.0, 0.1, truth.shape)
+    board = Board(noisy, _lattice(), 0, PATTERN)
+    kw = {"solver": "kannala_brandt+manhattan", "max_points_per_curve": 30}
+    lines = pipeline.calibrate(curves=cs, **kw)
+    both = pipeline.calibrate(curves=cs, boards=[board], **kw)
+    e_lines, e_both = angular_error(m, lines.lens)["mean"], angular_error(m, both.lens)["mean"]
+    o1, o2 = lines.observability, both.observability
+    # lines alone: the valley open, flagged, the error large (measured 291 arcmin, 2-sigma 23 px)
+    assert o1["a_range_open"] and lines.flagged and e_lines > 50.0 and o1["uncertainty_px_2sigma"] > 5.0
+    # with the board: the valley closed (measured a in [0.9945, 1.0054]), the uncertainty and the error
+    # small (measured 2-sigma 0.36 px, 4.4 arcmin = 0.15 px at this lens), not flagged
+    assert not o2["a_range_open"] and o2["a_range"][0] > 0.985 and o2["a_range"][1] < 1.015
+    assert e_both < 8.0 and o2["uncertainty_px_2sigma"] < 1.0 and not both.flagged
+    # the corners' residual at the result: their noise, sqrt(2) x 0.1 px (measured 0.149 px)
+    assert both.diagnostics["boards"]["n_boards"] == 1
+    assert both.diagnostics["boards"]["boards"][0]["rms_px"] < 0.2
+
+
+def test_the_grid_leaves_a_photo_without_a_board_unchanged():
+    m = lens.preset("equisolid", (256, 256), 185.0)
+    img = synth_room(m, noise=2.0, seed=0).image
+    kw = {"solver": "equisolid+manhattan", "max_points_per_curve": 60, "observe": False}
+    a = pipeline.calibrate(img, grid=False, **kw)
+    b = pipeline.calibrate(img, grid=True, **kw)
+    assert a.diagnostics["x"] == b.diagnostics["x"] and "grid" not in b.diagnostics
+    assert b.diagnostics["boards"]["n_boards"] == 0
