@@ -97,6 +97,7 @@ from solvers.objective import (
     orthogonal_pairs,
     pair_angles,
     pixel_scale,
+    run_correlation,
     structure_directions,
     structure_frame,
 )
@@ -463,7 +464,8 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
                max_points_per_curve=None, x0=None, max_nfev=400, robust_rounds=4, robust_scale=3.0,
                tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
                orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
-               max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0) -> FitResult:
+               max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0,
+               grid_correlated=True) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
@@ -528,6 +530,12 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         :func:`solvers.grid.board_residuals`), each corner's two residual
         components (px, or rad with ``residual="angle"``) times
         ``grid_weight``, beside the curves' points.  None or empty: no term.
+    grid_correlated : bool
+        With boards: once the structures are chosen, multiply the grid's
+        weight by ``sqrt(F)``, ``F`` the curves' residual correlation at that
+        solution (:func:`solvers.objective.run_correlation`), and fit again: a
+        curve's residuals err smoothly, ``F`` of them one measurement, while
+        the corners are measured each on its own (both in px).
 
     Returns
     -------
@@ -619,6 +627,13 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
             x = sol.x[:nm + prob.nc]
     else:
         sol = prob.solve(x, bounds_of, tol, max_nfev)
+        nfev += sol.nfev
+        njev += sol.njev or 0
+    line_corr = None
+    if prob.boards and grid_correlated:  # corners are independent, the curves' points F-fold correlated
+        line_corr = run_correlation(prob.terms(sol.x)["res"], pk.idx)
+        prob.grid_weight = float(grid_weight) * math.sqrt(line_corr)
+        sol = prob.solve(sol.x[:nm + prob.nc], bounds_of, tol, max_nfev, sol.x[nm + prob.nc:])
         nfev += sol.nfev
         njev += sol.njev or 0
     # -- multi-start from other nominal fields of view, with the final structures
@@ -719,7 +734,8 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         "multistart": starts,
     }
     if prob.boards:
-        diag["grid"] = {"n_boards": len(prob.boards), "weight": prob.grid_weight, "boards": [
+        diag["grid"] = {"n_boards": len(prob.boards), "weight": prob.grid_weight, "line_correlation": line_corr,
+                        "boards": [
             {"group": int(b.group), "n_corners": len(b.corners), "invalid": inv,
              "rms_px" if residual == "pixel" else "rms_rad": float(np.sqrt(np.mean(np.sum(r ** 2, 1)))),
              "max_px" if residual == "pixel" else "max_rad": float(np.max(np.hypot(r[:, 0], r[:, 1])))}

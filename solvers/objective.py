@@ -111,6 +111,21 @@ def pixel_scale(model, pk, rays, poles, step=SCALE_STEP_PX):
     return np.where(good, s, fill)
 
 
+def run_correlation(res, idx):
+    """How many residuals one independent measurement is worth: ``N / (2 runs)``, at least 1.
+
+    ``res``: the residuals of the curves' points in curve order, ``idx`` each
+    one's curve.  Real line extraction errs smoothly along a curve (a bent
+    board, a soft edge), so neighbouring residuals are not independent; the
+    runs of one sign along the curves count the independent pieces (white
+    noise has a run every two points: only what exceeds that is correlation).
+    """
+    res, idx = np.asarray(res), np.asarray(idx)
+    sign = np.sign(res)
+    runs = len(np.unique(idx)) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
+    return max(1.0, 0.5 * len(res) / max(runs, 1))
+
+
 # -- the structure constraints: which families are orthogonal ---------------------------------
 
 #: two families of one image whose free vanishing directions are closer than this (deg) are one

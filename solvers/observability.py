@@ -26,7 +26,7 @@ from core.errors import UsageError
 from core.geometry import ARCMIN, best_rotation, disc_grid, field_angle, great_circle_residuals, ray_angle, valley_map
 from solvers.floor import fit_member
 from solvers.grid import grid_chi2
-from solvers.objective import family_directions
+from solvers.objective import family_directions, run_correlation
 
 
 def prior_weight(diagnostics, fov_tol_deg):
@@ -76,10 +76,7 @@ def residual_correlation(lens, curves, diagnostics):
     """
     _, d, idx, ids, _ = _curve_rays(lens, curves, diagnostics)
     res, _ = great_circle_residuals(d, idx, len(ids))
-    sign = np.sign(res)
-    runs = len(ids) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
-    # white noise has a run every two points: only what exceeds that is correlation
-    return max(1.0, 0.5 * len(res) / max(runs, 1))
+    return run_correlation(res, idx)
 
 def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, fd_step=1e-6):
     """How well the fit determines the lens: the field of its statistical uncertainty.
