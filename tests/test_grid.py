@@ -61,7 +61,7 @@ def test_a_board_in_a_fisheye_image_is_found_with_its_grid():
     b = boards[0]
     truth, ok = m.project(_corners_world(_lattice()))
     assert np.all(ok)
-    # every detected corner is a true corner: nearest true corner within 0.3 px (measured max 0.12 px)
+    # every detected corner is a true corner: nearest true corner within 0.3 px (measured max 0.22, mean 0.07 px)
     dist = np.linalg.norm(b.corners[:, None, :] - truth[None], axis=2)
     k = np.argmin(dist, axis=1)
     assert len(b.corners) >= 30 and len(set(k.tolist())) == len(k)   # measured 48: all of them
@@ -70,7 +70,7 @@ def test_a_board_in_a_fisheye_image_is_found_with_its_grid():
     tij = _lattice()[k]
     A = np.linalg.lstsq(np.column_stack([b.ij, np.ones(len(k))]), tij, rcond=None)[0]
     assert np.allclose(np.abs(A[:2]).sum(0), 1.0) and np.allclose(np.column_stack([b.ij, np.ones(len(k))]) @ A, tij)
-    # the true lens explains the corners as one planar lattice (measured 0.03 px rms)
+    # the true lens explains the corners as one planar lattice (measured 0.067 px rms)
     (res, inv), = board_residuals(m, boards)
     assert inv == 0 and np.sqrt(np.mean(np.sum(res ** 2, 1))) < 0.15
 
