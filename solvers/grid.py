@@ -219,6 +219,8 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
         J = np.concatenate([np.cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
         A = J.T @ J
         delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), J.T @ res.reshape(-1))
+        if np.linalg.norm(delta) <= 1e-13 * (1 + np.linalg.norm(t)):
+            break  # converged: a line search would only meet rounding
         for _half in range(8):
             R2, t2 = _rotvec(delta[:3]) @ R, t + delta[3:]
             p2, rp2, res2 = resid(R2, t2)
