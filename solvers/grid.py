@@ -171,7 +171,7 @@ def _dlt_pose(rays, ij):
     e1, e2 = _tangent_basis(rays)
     for k, e in enumerate((e1, e2)):  # e . (H x) = 0 for both tangent directions
         A[k::2] = (e[:, :, None] * xn[:, None, :]).reshape(len(x), 9)
-    H = np.linalg.svd(A)[2][-1].reshape(3, 3) @ T
+    H = np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3) @ T  # the null vector (9 x 9: cheaper than A's SVD)
     if np.sum(np.einsum("ni,ni->n", rays, x @ H.T)) < 0:
         H = -H
     lam = 2.0 / (np.linalg.norm(H[:, 0]) + np.linalg.norm(H[:, 1]))
@@ -290,11 +290,15 @@ def grid_chi2(lens, boards, inflate=1.0):
     if not data:
         return None
 
+    starts = {}
+
     def sums(a):
         out = []
-        for q, ij in data:
+        for k, (q, ij) in enumerate(data):
             r, _, s = corner_scale(lambda p: (valley_map(lens.unproject(p)[0], a), np.ones(len(p), bool)), q)
-            out.append(float(np.sum(fit_pose(r, ij, s)[2] ** 2)))
+            R, t, res = fit_pose(r, ij, s, start=starts.get(k))
+            starts.setdefault(k, (R, t))  # every a starts from the pose at a = 1
+            out.append(float(np.sum(res ** 2)))
         return np.array(out)
 
     base = sums(1.0)
