@@ -25,7 +25,8 @@ import numpy as np
 from core.errors import UsageError
 from core.geometry import ARCMIN, best_rotation, disc_grid, field_angle, great_circle_residuals, ray_angle, valley_map
 from solvers.floor import fit_member
-from solvers.objective import family_directions
+from solvers.grid import grid_chi2
+from solvers.objective import family_directions, run_correlation
 
 
 def prior_weight(diagnostics, fov_tol_deg):
@@ -75,10 +76,7 @@ def residual_correlation(lens, curves, diagnostics):
     """
     _, d, idx, ids, _ = _curve_rays(lens, curves, diagnostics)
     res, _ = great_circle_residuals(d, idx, len(ids))
-    sign = np.sign(res)
-    runs = len(ids) + int(np.count_nonzero((sign[1:] != sign[:-1]) & (idx[1:] == idx[:-1])))
-    # white noise has a run every two points: only what exceeds that is correlation
-    return max(1.0, 0.5 * len(res) / max(runs, 1))
+    return run_correlation(res, idx)
 
 def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, fd_step=1e-6):
     """How well the fit determines the lens: the field of its statistical uncertainty.
@@ -208,7 +206,7 @@ def structure_pairs(curves, diagnostics):
     return pairs, out
 
 def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0, family=None,
-                 max_points=VALLEY_FAMILY_POINTS):
+                 max_points=VALLEY_FAMILY_POINTS, boards=None):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
     The one degeneracy of straightness is global and curved, so no local
@@ -224,7 +222,9 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     enough to follow the valley; given ``family`` (the fit's zoo family), the
     valley is also charged what that family cannot follow
     (:func:`family_miss`): a one-parameter lens cannot bend along it, so for
-    it straightness does close the valley.  The admissible interval is where it rises by at most
+    it straightness does close the valley.  Checkerboards (``boards``, the fit's planar-grid
+    term) are charged what their lattices cannot follow (:func:`solvers.grid.grid_chi2`, divided
+    by ``inflate`` too).  The admissible interval is where it rises by at most
     :data:`VALLEY_CHI2` (2 sigma), its ends found by bisection.
 
     Returns
@@ -242,9 +242,12 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
     miss = None if family is None else family_miss(lens, family, pts, d, diagnostics, max_points)
+    grid = grid_chi2(lens, boards, inflate) if boards else None
 
     def chi2(a):
         c = 0.0 if miss is None else miss(a)
+        if grid is not None:
+            c += grid(a)
         if pairs:
             labels = sorted({f for p in pairs for f in p})
             v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)
