@@ -158,36 +158,55 @@ def realistic_figures(records, fig_dir, key="mean_pub_px", clean="clean", everyt
         fig.suptitle(f"{scene}, pose {pose}, {lname}: clean and with every effect", fontsize=9)
         out.append({"section": "realistic", "path": str(_save(fig, Path(fig_dir) / f"realistic_{scene}_{pose}_{lname}.png")),
                     "title": f"{scene} ({pose}, {lname}): clean and all effects"})
-    pts = defaultdict(lambda: defaultdict(list))   # effect -> solver -> [(level, value, flagged)]
+    # effect -> solver -> [(level, value, flagged)], level 0 = the clean render of the same scene, pose, lens
+    pts = defaultdict(lambda: defaultdict(list))
+    where = defaultdict(set)
+    clean_of = defaultdict(list)
     for r in records:
         cs = condition_strength(r.get("condition"))
         v = r.get(key)
         if cs is None or not _plottable(v):
             continue
-        pts[cs[0]][r.get("solver")].append((cs[1], float(v), r.get("outcome") == "flagged"))
-    effects = [e for e in pts if e != "clean"]
+        at = (r.get("scene"), r.get("pose"), r.get("lens"))
+        item = (r.get("solver"), cs[1], float(v), r.get("outcome") == "flagged")
+        if cs[0] == "clean":
+            clean_of[at].append(item)
+        else:
+            pts[cs[0]][item[0]].append(item[1:])
+            where[cs[0]].add(at)
+    for e in pts:
+        for at in where[e]:
+            for s_, lv, v, f in clean_of.get(at, []):
+                pts[e][s_].append((lv, v, f))
+    effects = list(pts)
     if effects:
-        m = metric(key)
-        fig, axes = plt.subplots(1, len(effects), figsize=(2.8 * len(effects), 3.0), dpi=110, squeeze=False)
-        solvers = sorted({s for e in pts.values() for s in e}, key=str)
-        colours = {s: f"C{i}" for i, s in enumerate(solvers)}
-        for ax, e in zip(axes[0], effects):
-            for s in solvers:
-                data = pts[e].get(s, []) + pts["clean"].get(s, [])
+        ncol = min(4, len(effects))
+        nrow = -(-len(effects) // ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(3.0 * ncol, 2.7 * nrow), dpi=110, squeeze=False)
+        solvers = sorted({s_ for e in pts.values() for s_ in e}, key=str)
+        colours = {s_: f"C{i}" for i, s_ in enumerate(solvers)}
+        for k, e in enumerate(effects):
+            ax = axes[k // ncol][k % ncol]
+            for s_ in solvers:
+                data = pts[e].get(s_, [])
                 if not data:
                     continue
                 lv = sorted({d[0] for d in data})
                 med = [float(np.median([d[1] for d in data if d[0] == x])) for x in lv]
-                ax.plot(lv, med, "-", color=colours[s], label=s, lw=1)
+                ax.plot(lv, med, "-", color=colours[s_], label=s_, lw=1)
                 for x, y, f in data:
-                    ax.plot([x], [y], "o", color=colours[s], mfc="none" if f else colours[s], ms=4)
+                    ax.plot([x], [y], "o", color=colours[s_], mfc="none" if f else colours[s_], ms=4)
             ax.set_title(e, fontsize=9)
             ax.set_xlabel("strength (0 = clean)", fontsize=8)
             ax.set_yscale("log")
             ax.tick_params(labelsize=7)
-        axes[0][0].set_ylabel(f"{m.label}", fontsize=8)
-        axes[0][-1].legend(fontsize=6)
-        fig.suptitle(f"{m.title} against effect strength (hollow: flagged)", fontsize=9)
+            if k % ncol == 0:
+                ax.set_ylabel(f"mean px error ({metric(key).unit})", fontsize=8)
+        for k in range(len(effects), nrow * ncol):
+            axes[k // ncol][k % ncol].axis("off")
+        axes[0][ncol - 1].legend(fontsize=6)
+        fig.suptitle("renders scored as photographs: mean px error against the true lens (rot.-aligned, <= 85 deg) "
+                     "against effect strength (hollow: flagged)", fontsize=9)
         out.append({"section": "realistic", "path": str(_save(fig, Path(fig_dir) / "realistic_strength.png")),
                     "title": "error against effect strength, per solver"})
     return out
