@@ -9,6 +9,9 @@ The shipped files use the default camera and the equidistant 185 deg lens on a
     scene = mi.load_file("scenes/room.xml")
     image = mi.render(scene, spp=64, seed=0)
 
+The lit scenes (``office``, ``target``) render reproducibly with
+``mi.load_file(path, optimize=False)`` (see :data:`scenes.geometry.LOAD_OPTIONS`).
+
 Regenerate after changing a scene: ``python -m scenes.export``.
 """
 from __future__ import annotations

@@ -49,6 +49,14 @@ def pose_arrays(pose):
 #: what a wall is made of (:attr:`Wall.material`)
 MATERIALS = ("emitter", "diffuse", "light")
 
+#: keyword arguments of every ``mi.load_dict`` of a scene (:meth:`Scene.mitsuba_scene`).
+#: Mitsuba's default ``optimize=True`` merges identical objects (the lit scenes' equal
+#: lights and BSDFs) and leaves the scene's emitters in a different order from load to
+#: load, so emitter sampling (``path`` with ``max_depth`` > 1) drew another noise
+#: realisation each time (max abs 0.4 - 1.0 at 16 spp on the office); emitter-only
+#: scenes render bit-identically either way.
+LOAD_OPTIONS = {"optimize": False}
+
 
 @dataclass
 class Wall:
@@ -204,8 +212,15 @@ class Scene:
         """The scene for ``mi.load_dict``."""
         return mitsuba_dict(mi, self.mitsuba_description(sensor, integrator))
 
+    def mitsuba_scene(self, mi, sensor: dict, integrator: dict | None = None):
+        """The loaded Mitsuba scene: ``mi.load_dict`` of :meth:`mitsuba_dict` with
+        :data:`LOAD_OPTIONS` (emitters in declaration order: reproducible renders)."""
+        return mi.load_dict(self.mitsuba_dict(mi, sensor, integrator), **LOAD_OPTIONS)
+
     def to_xml(self, sensor: dict, integrator: dict | None = None) -> str:
-        """The scene as Mitsuba 3 XML (loads with ``mi.load_file`` after :func:`scenes.plugin.register`)."""
+        """The scene as Mitsuba 3 XML (loads with ``mi.load_file`` after :func:`scenes.plugin.register`;
+        ``mi.load_file(path, optimize=False)`` renders the lit scenes reproducibly, see
+        :data:`LOAD_OPTIONS`)."""
         return mitsuba_xml(self.mitsuba_description(sensor, integrator))
 
     def describe(self) -> dict:
@@ -214,6 +229,7 @@ class Scene:
              "extra": self.extra, "description": self.description}
         if self.integrator:            # only the lit scenes: today's scenes keep their cache keys
             d["integrator"] = self.integrator
+            d["load"] = dict(LOAD_OPTIONS)   # their renders before it were irreproducible
         if self.objects:
             d["objects"] = [{"name": o["name"], "desc": _plain(o["desc"])} for o in self.objects]
         return d

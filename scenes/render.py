@@ -266,7 +266,7 @@ def _do_render_fisheye(out, sc, lens, pose, settings, crop, effects=None):
     R, c = pose_arrays(pose)
     sensor = fisheye_sensor(lens, pose, settings, crop)
     try:
-        mscene = mi.load_dict(sc.mitsuba_dict(mi, sensor))
+        mscene = sc.mitsuba_scene(mi, sensor)
     except Exception as e:  # Mitsuba wraps plugin errors in RuntimeError
         raise UsageError(f"cannot build the Mitsuba scene: {str(e).splitlines()[-1]}") from None
     t0 = time.perf_counter()
@@ -354,7 +354,7 @@ def _do_render_view(out, sc, view, pose, settings):
     mi = register()
     R, c = pose_arrays(pose)
     sensor = view_sensor(view, pose, settings)
-    mscene = mi.load_dict(sc.mitsuba_dict(mi, sensor))
+    mscene = sc.mitsuba_scene(mi, sensor)
     t0 = time.perf_counter()
     img = _render(mi, mscene, settings)[..., :3]
     t_render = time.perf_counter() - t0

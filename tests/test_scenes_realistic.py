@@ -331,3 +331,30 @@ def test_cli_renders_the_lit_scenes(argv, tmp_path):
     assert truth["scene"] == argv[1] and truth["render"]["integrator"].startswith("path max_depth=3")
     assert any(L_["segments"] for L_ in truth["lines"]) and all("kind" in L_ for L_ in truth["lines"])
     assert mi.load_file(str(out / "scene.xml")) is not None
+
+
+@pytest.mark.parametrize("name", ["office", "target"])
+def test_lit_scenes_render_bit_identically(name, tmp_path):
+    """The same lit scene, lens, pose, seed and settings give the same bytes: the emitters
+    keep their declared order (``LOAD_OPTIONS``: no ``optimize`` merging, which reordered
+    them from load to load), and two renders through the harness (fresh ``load_dict``
+    each, no cache) are equal.  Before: max abs 0.4 - 1.0 at 16 spp, 64^2, box filter."""
+    from scenes.geometry import LOAD_OPTIONS
+    from scenes.sensors import fisheye_sensor
+    assert LOAD_OPTIONS == {"optimize": False}
+    lens = L.preset("equisolid", image_size=(64, 64), fov_deg=185.0)
+    sc = R.resolve_scene(name, lens)
+    sensor = fisheye_sensor(lens, R.resolve_pose(sc, None), R.render_settings(16, 0, "box"), None)
+    lights = [f"wall_{i:03d}_{w.name}" for i, w in enumerate(sc.walls) if w.material == "light"]
+    assert len(lights) >= 1
+    for _ in range(3):
+        scene = sc.mitsuba_scene(mi, sensor)   # held: its emitters die with it
+        order = [str(e.get_shape().id()) for e in scene.emitters()]
+        assert order == lights
+    imgs = []
+    for k in range(2):
+        res = R.render_fisheye(name, lens, spp=16, seed=0, filter="box", deterministic=True,
+                               use_cache=False, out_dir=str(tmp_path / f"r{k}"))
+        imgs.append(np.array(mi.Bitmap(os.fspath(res["image.exr"])), dtype=np.float32))
+    assert imgs[0].mean() > 0.05
+    assert np.array_equal(imgs[0], imgs[1])
