@@ -167,6 +167,11 @@ def _failures(records):
     return [r for r in records if r.get("status") == "failed"]
 
 
+def _clip_status(rows, n):
+    """``rows`` with each ``status`` cut to ``n`` characters (an ellipsis marks the cut)."""
+    return [{**r, "status": r["status"] if len(r["status"]) <= n else r["status"][:n - 3] + "..."} for r in rows]
+
+
 def summary_text(records) -> str:
     """The terminal summary: the main tables, compact."""
     parts = []
@@ -178,14 +183,12 @@ def summary_text(records) -> str:
     metrics, cols, heads = real_table()
     rrows = tables.real_rows(records, metrics)
     if rrows:
-        short = [{**r, "status": r["status"] if len(r["status"]) <= 80 else r["status"][:77] + "..."}
-                 for r in rrows]
+        short = _clip_status(rrows, 80)
         parts.append(f"== {REAL_TITLE} ==\n" + tables.text(short, cols, heads))
     metrics, cols, heads = realistic_table()
     zrows = tables.realistic_rows(records, metrics)
     if zrows:
-        short = [{**r, "status": r["status"] if len(r["status"]) <= 40 else r["status"][:37] + "..."}
-                 for r in zrows]
+        short = _clip_status(zrows, 40)
         parts.append(f"== {REALISTIC_TITLE} ==\n" + tables.text(short, cols, heads))
     for t in vs_tables(records):
         parts.append(f"== {t['title']} ==\n" + tables.text(t["rows"], t["columns"], t["headers"]))
@@ -244,8 +247,7 @@ def summary_tables(records) -> list[dict]:
     metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px"]
     rrows = tables.real_rows(records, metrics)
     if rrows:
-        for r in rrows:
-            r["status"] = r["status"] if len(r["status"]) <= 60 else r["status"][:57] + "..."
+        rrows = _clip_status(rrows, 60)
         out.append({"title": "The real photographs, against the published calibration", "rows": rrows,
                     "columns": ["camera", "photo", "solver", "status", *metrics],
                     "headers": ["camera", "photo", "solver", "status", *labels(metrics)]})

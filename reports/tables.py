@@ -123,22 +123,28 @@ def real_status(rec) -> str:
     return f"{out}: {why}" if why else out
 
 
+def _photo_rows(records, kind, keys, metrics, extra):
+    """One row per ``kind`` record, in suite order: ``keys``, ``status`` (:func:`real_status`), ``metrics``
+    and ``extra``; nothing averaged, the metrics only where the task ran."""
+    rows = []
+    for r in records:
+        if r.get("kind") != kind:
+            continue
+        row = {k: r.get(k) for k in keys}
+        row["status"] = real_status(r)
+        for m in (*metrics, *extra):
+            row[m] = r.get(m) if r.get("status") == "ok" else None
+        rows.append(row)
+    return rows
+
+
 def real_rows(records, metrics=()):
     """One row per ``real`` record, in suite order: :data:`REAL_KEYS`, ``metrics``, :data:`REAL_EXTRA`.
 
     Unlike :func:`group` nothing is averaged: each row is one photo (or group)
     with the pipeline's verdict, and the metrics only where it produced a lens.
     """
-    rows = []
-    for r in records:
-        if r.get("kind") != "real":
-            continue
-        row = {k: r.get(k) for k in ("camera", "photo", "solver")}
-        row["status"] = real_status(r)
-        for m in (*metrics, *REAL_EXTRA):
-            row[m] = r.get(m) if r.get("status") == "ok" else None
-        rows.append(row)
-    return rows
+    return _photo_rows(records, "real", ("camera", "photo", "solver"), metrics, REAL_EXTRA)
 
 
 #: the keys of :func:`realistic_rows` (besides ``status``, the metrics and :data:`REAL_EXTRA`)
@@ -146,17 +152,9 @@ REALISTIC_KEYS = ("condition", "scene", "pose", "lens", "solver")
 
 
 def realistic_rows(records, metrics=()):
-    """One row per ``realistic`` record (a render scored as a photo), in suite order, as :func:`real_rows`."""
-    rows = []
-    for r in records:
-        if r.get("kind") != "realistic":
-            continue
-        row = {k: r.get(k) for k in REALISTIC_KEYS}
-        row["status"] = real_status(r)
-        for m in (*metrics, *REAL_EXTRA, "silent_failure"):
-            row[m] = r.get(m) if r.get("status") == "ok" else None
-        rows.append(row)
-    return rows
+    """One row per ``realistic`` record (a render scored as a photo), in suite order, as :func:`real_rows`,
+    with ``silent_failure`` last."""
+    return _photo_rows(records, "realistic", REALISTIC_KEYS, metrics, (*REAL_EXTRA, "silent_failure"))
 
 
 #: the row of :func:`renders_vs_real` holding the real photographs
@@ -212,8 +210,7 @@ def renders_vs_real(records, metric="mean_pub_px"):
     if not solvers:
         return [], [], []
     conds = list(dict.fromkeys(r.get("condition") for r in ren))
-    med = _median
-    real_med = {s: med(_scored([r for r in real if r.get("solver") == s], metric)[0]) for s in solvers}
+    real_med = {s: _median(_scored([r for r in real if r.get("solver") == s], metric)[0]) for s in solvers}
     rows, comp = [], []
     for c in [*conds, REAL_ROW]:
         row, meds = {"condition": c}, {}
@@ -221,7 +218,7 @@ def renders_vs_real(records, metric="mean_pub_px"):
             pool = real if c == REAL_ROW else [r for r in ren if r.get("condition") == c]
             sc = _scored([r for r in pool if r.get("solver") == s], metric)
             row[s] = _cell(*sc)
-            meds[s] = med(sc[0])
+            meds[s] = _median(sc[0])
         rows.append(row)
         if c == REAL_ROW:
             continue
@@ -229,7 +226,7 @@ def renders_vs_real(records, metric="mean_pub_px"):
         ratios = [real_med[s] / meds[s] for s in both if meds[s] > 0]
         comp.append({"condition": c, "n_solvers": len(both),
                      "rho": spearman([meds[s] for s in both], [real_med[s] for s in both]),
-                     "ratio": med(ratios)})
+                     "ratio": _median(ratios)})
     return rows, solvers, comp
 
 

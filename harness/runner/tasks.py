@@ -476,11 +476,10 @@ def task_realistic(cfg):
 SILENT_FAILURE_PX = 2.0
 
 
-def photo_record(images, solver, reference, max_field_deg, base):
+def photo_record(images, solver, published, max_field_deg, base):
     """One lens from ``images`` by the pipeline with the command line's defaults, scored against the
-    ``reference`` lens (a published calibration, or a render's truth) by
+    ``published`` lens (a published calibration, or a render's truth) by
     :func:`metrics.accuracy.published_score`; a user error is recorded as the command's exit 2."""
-    published = reference
     t0 = time.perf_counter()
     try:
         cal = calibrate_photos(images, solver)
