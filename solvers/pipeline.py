@@ -39,7 +39,7 @@ from solvers.observability import (
     second_opinion,
     valley_probe,
 )
-from solvers.selection import CANDIDATES, choose
+from solvers.selection import CANDIDATES, choose, heldout_objective, heldout_z, leave_one_out, within_residual
 
 DEFAULT_SOLVER = "paper+manhattan"
 
@@ -449,6 +449,44 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                                                            inflate=F, boards=boards)["a_range_open"])
         return o
 
+    def heldout(cs, rows, fits, centre_free):
+        """Leave-one-photo-out for ``auto`` on several photos: every candidate whose misfit the lines' own
+        residual covers (:func:`solvers.selection.within_residual`: the others the lines already rule out)
+        refitted without each photo in turn and scored on it (:func:`solvers.selection.heldout_objective`);
+        the sum over the folds goes into its row as ``heldout``.  A fold that some candidate cannot fit
+        is left out for all of them."""
+        ok = [i for i, f in enumerate(fits) if f is not None]
+        if not ok:
+            return
+        rb = min(float(rows[i]["rms_px"]) for i in ok)
+        cands = [i for i in ok if within_residual(rows[i]["rms_px"], rb)]
+        if len(cands) < 2:
+            return
+        folds = {i: [] for i in cands}
+        for g in range(cs.n_groups):
+            train, tb, test, hb = leave_one_out(cs, boards, g)
+            if not len(train) or (not len(test) and not hb):
+                continue
+            got = {}
+            for i in cands:
+                try:
+                    res, _, _ = fit(train, rows[i]["solver"], refine_centre=centre_free,
+                                    **({"boards": tb} if boards else {}))
+                except UsageError:
+                    got = None
+                    break
+                got[i] = {"photo": g, **heldout_objective(res.lens, test, hb, max_points_per_curve or 200)}
+            for i in (got or {}):
+                folds[i].append(got[i])
+        scored = [i for i in cands if folds[i]]
+        if len(scored) < 2:
+            return
+        lead = min(scored, key=lambda i: (sum(f["total"] for f in folds[i]), i))
+        for i in scored:
+            rows[i]["heldout"] = float(sum(f["total"] for f in folds[i]))
+            rows[i]["heldout_z"] = float(heldout_z(folds[i], folds[lead]))
+            rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
+
     def select(cs):
         """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
         rows, fits, errors = [], [], []
@@ -475,6 +513,8 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                          "structure_open": bool(o.get("structure_valley_open")),
                          "rim_theta_deg": d.get("rim_theta_deg")})
             fits.append((res, fitted, held, o))
+        if cs.n_groups >= 2:
+            heldout(cs, rows, fits, centre_free)
         pick = choose(rows)
         if pick["chosen"] is None:
             raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
@@ -482,7 +522,8 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         table = pick["table"]
         sel = {"candidates": table, "chosen": table[pick["chosen"]]["solver"],
                "best": table[pick["best"]]["solver"], "assumed": pick["assumed"],
-               "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"]}
+               "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"],
+               "criterion": pick["criterion"]}
         alt = None if pick["alternative"] is None else fits[pick["alternative"]][0]
         res.diagnostics["selection"] = sel
         res.diagnostics["solver"] = AUTO

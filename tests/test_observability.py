@@ -91,3 +91,22 @@ def test_several_images_of_one_lens_fit_one_lens():
     assert cal.diagnostics["n_groups"] == 2 and len(cal.curves) == sum(len(s) for s in sets)
     assert angular_error(m, cal.lens)["mean"] < 1.0      # measured 0.17 arcmin
     assert not cal.flagged, cal.flags
+
+
+def test_auto_on_several_photos_chooses_the_family_by_the_photos_it_was_not_fitted_to():
+    m = lens.preset("equisolid", (256, 256), 185.0)
+    sets = [from_truth(synthetic_room(m, rotation_deg=r), sigma_px=0.1, seed=k)
+            for k, r in enumerate([(17.0, -23.0, 11.0), (-9.0, 31.0, -4.0)])]
+    cal = pipeline.calibrate(curves=CurveSet.concat(sets), solver="auto", max_points_per_curve=60)
+    sel = cal.diagnostics["selection"]
+    assert sel["criterion"] == "held-out photos"
+    scored = [r for r in sel["candidates"] if r.get("heldout") is not None]
+    assert len(scored) >= 2 and all(len(r["heldout_folds"]) == 2 for r in scored)
+    lead = min(scored, key=lambda r: r["heldout"])
+    # every family the lines allow predicts the held-out photo to its noise (0.1 px white; measured
+    # 0.096-0.098 px), the paired differences within 1 standard error (measured z 0.89, 0.93): a tie,
+    # which the criterion breaks towards the true, one-parameter family (the lead, KB, by 0.26 %)
+    assert all(0.08 < f["lines_rms_px"] < 0.12 for r in scored for f in r["heldout_folds"])
+    assert lead["heldout_z"] == 0.0 and all(r["predicts_as_well"] for r in scored)
+    assert sel["chosen"] == "equisolid+manhattan" and not cal.flagged, cal.flags
+    assert angular_error(m, cal.lens)["mean"] < 1.5      # measured 0.73 arcmin (0.017 px at 256^2)

@@ -267,6 +267,21 @@ def test_urban_imgback1_is_no_silent_failure(shared_real):
     assert not (m["outcome"] == "ok" and m["mean_pub_px"] > 2)
 
 
+@pytest.mark.slow
+def test_the_urban_group_is_calibrated_by_the_family_that_predicts_the_held_out_photos(shared_real):
+    """The three urban photos together, ``auto``: the nine-parameter polynomial fits their lines best
+    (0.307 px rms) but predicts each photo left out worst; the family that predicts them best is kept."""
+    p = shared_real / "urban_back"
+    m = _run(_cfg([str(p / f"imgBack{k}.jpg") for k in (1, 5, 9)], solver="auto",
+                  calibration=str(p / "calib_results_Fisheye2_toolboxdir.txt")))
+    assert m["n_photos"] == 3 and m["outcome"] in ("ok", "flagged")
+    # measured: ucm+manhattan, held-out objective 161 against KB 199 (z 9.1), equisolid 245 (z 10.2),
+    # paper 296 (z 11.5); 1.01 px / 20.0 arcmin against the published calibration (paper, chosen by the
+    # criterion before: 1.60 px / 30.3 arcmin), stated 2-sigma 2.87 px (flagged)
+    assert m["chosen_solver"] != "paper+manhattan"
+    assert m["mean_pub_px"] < 1.2 and m["mean_pub_px"] < m["observability"]["uncertainty_px_2sigma"]
+
+
 # -- the report --------------------------------------------------------------------------------
 
 

@@ -1,12 +1,15 @@
 """The lens family chosen by the data (solver ``auto``): the rule on measured rows, and the whole choice
 on rooms with exact ground truth."""
+import numpy as np
 import pytest
 
 from core import lens
 from metrics.accuracy import angular_error
 from solvers import observability, pipeline, registry
+from solvers.curves import CurveSet
+from solvers.grid import Board
 from solvers.oracle import from_truth, synthetic_room
-from solvers.selection import CANDIDATES, choose
+from solvers.selection import CANDIDATES, choose, heldout_objective, heldout_z, leave_one_out
 
 
 def _row(solver, k, rms, stat=0.1, valley=0.1, n=10000, inflate=1.0, **kw):
@@ -42,6 +45,60 @@ def test_the_rule_falls_back_to_a_determined_family_and_says_so():
     rows = [_row("stiff", 3, 0.105, valley=5.0), _row("flexible", 9, 0.100, valley=40.0, structure_open=True)]
     pick = choose(rows)
     assert pick["chosen"] == 1 and not pick["assumed"]
+
+
+def test_with_several_photos_the_held_out_photos_decide_not_the_criterion():
+    # the flexible family fits the photos' lines far better (chi2 1e4) but predicts a held-out photo worse
+    rows = [_row("stiff", 3, 0.110, heldout=180.0), _row("flexible", 9, 0.100, heldout=300.0)]
+    pick = choose(rows)
+    assert pick["criterion"] == "held-out photos" and pick["best"] == 0 and pick["chosen"] == 0
+    # the better-fitting family is then the credible second opinion (its difference is a model uncertainty)
+    assert pick["alternative"] == 1
+    # a family that cannot map a held-out photo loses; one held-out row alone is no comparison
+    rows = [_row("stiff", 3, 0.110, heldout=float("inf")), _row("flexible", 9, 0.100, heldout=300.0)]
+    assert choose(rows)["chosen"] == 1
+    rows = [_row("stiff", 3, 0.110, heldout=180.0), _row("flexible", 9, 0.100)]
+    pick = choose(rows)
+    assert pick["criterion"] == "bic" and pick["chosen"] == 1
+    # families that predict as well as the best predictor (paired z <= 2) are chosen among by the criterion
+    rows = [_row("stiff", 3, 0.100025, heldout=64.2, heldout_z=1.5), _row("flexible", 9, 0.100, heldout=64.0,
+                                                                       heldout_z=0.0)]
+    pick = choose(rows)
+    assert pick["criterion"] == "held-out photos" and pick["chosen"] == 0
+    assert all(r["predicts_as_well"] for r in pick["table"])
+    rows[0]["heldout_z"] = 2.5
+    assert choose(rows)["chosen"] == 1
+
+
+def test_leave_one_out_renumbers_the_photos_and_their_boards():
+    m = lens.preset("equidistant", (256, 256), 185.0)
+    sets = [from_truth(synthetic_room(m, rotation_deg=(10.0 * k, 5.0, 0.0)), sigma_px=0.0, seed=k) for k in range(3)]
+    cs = CurveSet.concat(sets)
+    boards = [Board(np.zeros((20, 2)) + k, np.zeros((20, 2)), group=k) for k in range(3)]
+    train, tb, test, hb = leave_one_out(cs, boards, 1)
+    assert len(train) == len(sets[0]) + len(sets[2]) and len(test) == len(sets[1])
+    assert train.n_groups == 2 and set(train.groups.tolist()) == {0, 1} and set(test.groups.tolist()) == {0}
+    assert [b.group for b in tb] == [0, 1] and [float(b.corners[0, 0]) for b in tb] == [0.0, 2.0]
+    assert len(hb) == 1 and hb[0].group == 0 and float(hb[0].corners[0, 0]) == 1.0
+    assert np.array_equal(test.curves[0], sets[1].curves[0])
+
+
+def test_the_held_out_objective_is_the_noise_under_the_true_lens_and_a_misfit_under_another():
+    m = lens.preset("equidistant", (512, 512), 185.0)
+    cs = from_truth(synthetic_room(m, rotation_deg=(17.0, -23.0, 11.0)), sigma_px=0.1, seed=3)
+    true = heldout_objective(m, cs)
+    # white noise of 0.1 px: the residual RMS is the noise (measured 0.099 px), no correlation (F = 1)
+    assert 0.08 < true["lines_rms_px"] < 0.11 and true["correlation"] < 1.3 and true["boards"] == 0.0
+    assert true["total"] == pytest.approx(true["lines"]) and true["n_points"] > 1000
+    # the equisolid lens through the same circle bends the lines smoothly (measured rms 0.25 px, F 2.1,
+    # total 3.0 x); a 120 deg lens through the same frame much more (rms 2.8 px, total 95 x)
+    wrong = heldout_objective(lens.preset("equisolid", (512, 512), 185.0), cs)
+    assert wrong["lines_rms_px"] > 0.2 and wrong["correlation"] > 1.5 and wrong["total"] > 2.5 * true["total"]
+    narrow = heldout_objective(lens.preset("equidistant", (512, 512), 120.0), cs)
+    assert narrow["lines_rms_px"] > 2.0 and narrow["total"] > 50 * true["total"]
+    # the paired difference: the wrong lens is many standard errors worse, the true one none against itself
+    assert heldout_z([wrong], [true]) > 10.0 and heldout_z([true], [true]) == 0.0
+    assert heldout_z([true], [wrong]) < -10.0
 
 
 def test_the_rule_skips_failed_fits_and_reports_none_when_all_failed():

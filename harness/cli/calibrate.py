@@ -70,7 +70,9 @@ def register(sub):
     p.add_argument("--solver", default=COMMAND_SOLVER,
                    help=f"solver name (default {COMMAND_SOLVER}: every lens family of solvers.selection fitted "
                         "with the structure constraints and the one the data choose, by an information "
-                        "criterion among those the lines determine; the table is in diagnostics.json under "
+                        "criterion among those the lines determine (with several photos, among those that "
+                        "predict each photo left out of the fit as well as the best); the table is in "
+                        "diagnostics.json under "
                         "fit.selection; 'paper+manhattan' is one family alone, 'paper' the paper's exact "
                         "method; see solvers.registry)")
     p.add_argument("--lines", default="auto",
