@@ -459,13 +459,8 @@ def release_pairs(prob, sol, x, pairs, sizes, fam_group, names, bounds_of, tol, 
     other candidate ``pairs`` (:func:`solvers.objective.choose_structures`), the
     fit is rerun from ``x``, and the pair is judged at that lens by the same
     rule that chose it (:func:`solvers.objective.orthogonal_pairs`: within
-    ``max(orth_tol_deg, 3 sigma)`` of 90 deg), ``sigma`` here including the
-    released lens's own uncertainty (:func:`_angle_sd`); further from it, the
-    pair is ``contradicted``.  A release that leaves the scale free leaves the
-    angle free, and an angle the data cannot fix is no contradiction (the lit
-    office with a grey housing: without that term a true pair, 88.3 deg
-    released with the scale loose, was dropped, then another, and the lens
-    ended 46.5 px off with a stated 2-sigma of 5.2 px).  Beside it, the chi-square the
+    ``max(orth_tol_deg, 3 sigma)`` of 90 deg); further from it, the pair is
+    ``contradicted`` (an angle the release leaves undetermined is not).  Beside it, the chi-square the
     release gains, ``2 (cost - cost_released) / (s^2 F)`` (``F`` the residuals'
     correlation), for the diagnostics.  ``prob`` is left as it was.
 
@@ -490,41 +485,16 @@ def release_pairs(prob, sol, x, pairs, sizes, fam_group, names, bounds_of, tol, 
             a, b = sorted((pos[p[0]], pos[p[1]]))
             _, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg)
             row = next(r for r in table if r["pair"] == [a, b])
-            # the angle's uncertainty from the released lens too (its covariance, F-inflated): a release
-            # that leaves the scale free leaves the angle free, and an angle it cannot fix is no contradiction
-            lens_sd = _angle_sd(prob, s2, labels, a, b, F)
-            tol_all = max(float(row["tol_deg"]), 3.0 * math.hypot(float(row["sigma_deg"]), lens_sd))
-            dev = 90.0 - float(row["angle_deg"])
             out.append({"pair": [list(names[p[0]]), list(names[p[1]])], "_pair": p,
-                        "angle_deg": row["angle_deg"], "tol_deg": tol_all, "lens_sigma_deg": lens_sd,
+                        "angle_deg": row["angle_deg"], "tol_deg": row["tol_deg"],
                         "chi2": 2.0 * (float(sol.cost) - float(s2.cost)) / (var * F),
-                        "contradicted": bool(dev > tol_all), "nfev": int(s2.nfev),
-                        "_excess": dev / max(tol_all, 1e-9)})
+                        # an angle the released fit leaves undetermined (3 sigma above the cap) is no
+                        # contradiction: only a deviation beyond max(tol, 3 sigma) is
+                        "contradicted": bool(90.0 - row["angle_deg"] > row["tol_deg"]), "nfev": int(s2.nfev),
+                        "_excess": (90.0 - row["angle_deg"]) / max(row["tol_deg"], 1e-9)})
     finally:
         prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels = saved
     return out
-
-
-def _angle_sd(prob, s2, labels, a, b, F, rel_step=1e-6):
-    """Standard error (deg) of the free angle between families ``labels[a]``, ``labels[b]`` from the
-    uncertainty of the fitted lens of ``s2`` alone (its covariance times ``F``; the angle's derivative
-    by forward differences in the lens part of the vector)."""
-    k = prob.nm + prob.nc
-
-    def angle(xv):
-        v, _, _ = prob.free_analysis(xv, labels)
-        return float(pair_angles(v)[a, b])
-
-    x0 = np.asarray(s2.x, float)
-    a0 = angle(x0)
-    J = np.zeros(k)
-    for i in range(k):
-        h = rel_step * max(1.0, abs(x0[i]))
-        xp = x0.copy()
-        xp[i] += h
-        J[i] = (angle(xp) - a0) / h
-    C = parameter_covariance(s2.jac, s2.fun)[:k, :k] * max(float(F), 1.0)
-    return float(math.sqrt(max(float(J @ C @ J), 0.0)))
 
 
 def _start_fovs(cls, nominal, given):
