@@ -24,10 +24,7 @@ scaled by the circle radius, ``vector_bounds``, the start ``initial``); :func:`f
   grows from the near-orthogonal pair of the largest families at a nominal
   lens (loose tolerance), then fit -> free directions -> the pairs within
   tolerance -> refit, until the chosen set is stable (a pair dropped twice
-  is not tried again); then each enforced pair is released in turn and
-  judged at the lens refitted without it (:func:`release_pairs`: a lens
-  fitted with a false pair bends until the pair looks orthogonal), and
-  the furthest beyond its tolerance there is dropped for good.  Each structure's directions are built from a
+  is not tried again).  Each structure's directions are built from a
   rotation (and one angle per extra Atlanta horizontal) fitted with the lens,
   and every curve of those families gets the best great circle *through*
   its family's direction, so the constraints hold exactly
@@ -439,64 +436,6 @@ class _Problem:
                              max_nfev=max_nfev, bounds=bounds)
 
 
-#: function evaluations of each release fit (from the constrained solution; the test needs the lens the
-#: released pair moves to, not its last digit; one not run to convergence stays nearer the constrained lens,
-#: which only makes the test keep more)
-RELEASE_NFEV = 15
-#: at most this many enforced orthogonal pairs are released as contradicted (each reruns the structure rounds)
-MAX_RELEASE_PASSES = 3
-
-
-def release_pairs(prob, sol, x, pairs, sizes, fam_group, names, bounds_of, tol, max_nfev,
-                  orth_tol_deg=ORTH_TOL_DEG, orth_cap_deg=ORTH_CAP_DEG):
-    """The release test of every enforced orthogonal pair: is it orthogonal at a lens that does not assume it?
-
-    The check at the constrained solution alone cannot see a false pair: the
-    lens fitted with the constraint bends until the pair looks orthogonal
-    (measured: the target render at tilt3, the room's x axis and the board's
-    columns, 93.0 deg apart, look 89.1 +- 0.24 deg at the constrained lens).
-    So for each pair of ``prob.pairs`` the structures are chosen again from the
-    other candidate ``pairs`` (:func:`solvers.objective.choose_structures`), the
-    fit is rerun from ``x``, and the pair is judged at that lens by the same
-    rule that chose it (:func:`solvers.objective.orthogonal_pairs`: within
-    ``max(orth_tol_deg, 3 sigma)`` of 90 deg); further from it, the pair is
-    ``contradicted`` (an angle the release leaves undetermined is not).  Beside it, the chi-square the
-    release gains, ``2 (cost - cost_released) / (s^2 F)`` (``F`` the residuals'
-    correlation), for the diagnostics.  ``prob`` is left as it was.
-
-    Returns
-    -------
-    list of dict: ``pair`` (family names), ``angle_deg``, ``tol_deg`` (at the released lens), ``chi2``,
-    ``contradicted``, ``nfev``, ``_pair`` (the labels) and ``_excess`` (how far beyond its tolerance).
-    """
-    saved = (prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels)
-    labels = list(prob.labels)
-    pos = {f: k for k, f in enumerate(labels)}
-    res = prob.terms(sol.x)["res"]
-    F = run_correlation(res, prob.pk.idx)
-    out = []
-    try:
-        for p in sorted(saved[1]):
-            structures = choose_structures(sorted(set(pairs) - {p}), sizes, fam_group)
-            prob.set_structures(x, structures, sorted({q for st in structures for q in st.pairs()}), labels)
-            s2 = prob.solve(x, bounds_of, tol, min(max_nfev, RELEASE_NFEV))
-            var = max(float(np.mean(prob.terms(s2.x)["res"] ** 2)), 1e-30)
-            v, sig, _ = prob.free_analysis(s2.x, labels)
-            a, b = sorted((pos[p[0]], pos[p[1]]))
-            _, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg)
-            row = next(r for r in table if r["pair"] == [a, b])
-            out.append({"pair": [list(names[p[0]]), list(names[p[1]])], "_pair": p,
-                        "angle_deg": row["angle_deg"], "tol_deg": row["tol_deg"],
-                        "chi2": 2.0 * (float(sol.cost) - float(s2.cost)) / (var * F),
-                        # an angle the released fit leaves undetermined (3 sigma above the cap) is no
-                        # contradiction: only a deviation beyond max(tol, 3 sigma) is
-                        "contradicted": bool(90.0 - row["angle_deg"] > row["tol_deg"]), "nfev": int(s2.nfev),
-                        "_excess": (90.0 - row["angle_deg"]) / max(row["tol_deg"], 1e-9)})
-    finally:
-        prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels = saved
-    return out
-
-
 def _start_fovs(cls, nominal, given):
     """The nominal field of view first, then the multi-start's others within the model's limit."""
     fovs = [float(nominal)] + [float(f) for f in (MULTISTART_FOVS_DEG if given is None else given)]
@@ -526,7 +465,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
                tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
                orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
                max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0,
-               grid_correlated=True, release_test=True) -> FitResult:
+               grid_correlated=True) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
@@ -583,13 +522,6 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         The structure tolerances (:mod:`solvers.objective`).
     max_structure_rounds : int
         Most refits while the chosen constraints change.
-    release_test : bool
-        Once the structures are stable, refit with each enforced pair
-        released (:func:`release_pairs`); the pair furthest from orthogonal
-        at the lens that does not assume it (beyond the tolerance that chose
-        it) is never tried again and the structure rounds rerun (at most
-        :data:`MAX_RELEASE_PASSES` times).
-        ``diagnostics["release_tests"]``.
     reject_rim : bool
         Leave out rim arcs (:func:`rim_arcs`).
     boards : list of solvers.grid.Board or None
@@ -644,73 +576,55 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     rounds_log, merged_log, tabu, drops = [], [], set(), {}
     x = np.concatenate([xm0, np.zeros(prob.nc)])
     sol = None
-    released_log = []
     if manhattan:
-        for _release in range(MAX_RELEASE_PASSES + 1):
-            # -- structure rounds: choose the orthogonal pairs at the current lens, refit, recheck
-            chosen = None
-            for rnd in range(max_structure_rounds + 1):
-                labels = family_labels(prob.fam)
-                v, sig, _ = prob.free_analysis(x, labels)
-                # merge families of one image whose directions coincide (one 3D direction, one family)
-                ang = pair_angles(v)
-                merged_now = False
-                for a in range(len(labels)):
-                    for b in range(a + 1, len(labels)):
-                        la, lb = labels[a], labels[b]
-                        if sol is not None and fam_group[la] == fam_group[lb] and ang[a, b] <= merge_tol_deg:
-                            big, small = (la, lb) if np.sum(prob.fam == la) >= np.sum(prob.fam == lb) else (lb, la)
-                            prob.fam[prob.fam == small] = big
-                            merged_log.append({"group": int(fam_group[big]), "into": list(names[big]),
-                                               "merged": list(names[small]), "angle_deg": round(float(ang[a, b]), 3),
-                                               "tol_deg": merge_tol_deg, "round": rnd})
-                            merged_now = True
-                            break
-                    if merged_now:
+        # -- structure rounds: choose the orthogonal pairs at the current lens, refit, recheck
+        chosen = None
+        for rnd in range(max_structure_rounds + 1):
+            labels = family_labels(prob.fam)
+            v, sig, _ = prob.free_analysis(x, labels)
+            # merge families of one image whose directions coincide (one 3D direction, one family)
+            ang = pair_angles(v)
+            merged_now = False
+            for a in range(len(labels)):
+                for b in range(a + 1, len(labels)):
+                    la, lb = labels[a], labels[b]
+                    if sol is not None and fam_group[la] == fam_group[lb] and ang[a, b] <= merge_tol_deg:
+                        big, small = (la, lb) if np.sum(prob.fam == la) >= np.sum(prob.fam == lb) else (lb, la)
+                        prob.fam[prob.fam == small] = big
+                        merged_log.append({"group": int(fam_group[big]), "into": list(names[big]),
+                                           "merged": list(names[small]), "angle_deg": round(float(ang[a, b]), 3),
+                                           "tol_deg": merge_tol_deg, "round": rnd})
+                        merged_now = True
                         break
                 if merged_now:
-                    chosen = None  # the families changed: choose again
-                    continue
-                idx_pairs, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg,
-                                                    start_tol_deg if sol is None else None)
-                pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu
-                if sol is None:
-                    pairs = _seed_pairs(pairs, labels, prob.fam, fam_group)
-                sizes = np.bincount(prob.fam[prob.fam >= 0], minlength=len(names))
-                structures = choose_structures(sorted(pairs), sizes, fam_group)
-                enforced = {p for st in structures for p in st.pairs()}
-                rounds_log.append({"round": rnd, "lens": "start" if sol is None else "fitted",
-                                   "pairs": [[list(names[labels[r["pair"][0]]]), list(names[labels[r["pair"][1]]]),
-                                              r["angle_deg"], r["tol_deg"], r["orthogonal"]] for r in table],
-                                   "enforced": sorted([list(names[a]), list(names[b])] for a, b in enforced)})
-                if sol is not None and enforced == chosen:
                     break
-                if chosen is not None:  # a pair dropped twice is not tried again (no cycles)
-                    for p in chosen - enforced:
-                        drops[p] = drops.get(p, 0) + 1
-                    tabu |= {p for p, k in drops.items() if k >= 2}
-                chosen = enforced
-                prob.set_structures(x, structures, sorted(enforced), labels)
-                sol = prob.solve(x, bounds_of, tol, max_nfev)
-                nfev += sol.nfev
-                njev += sol.njev or 0
-                x = sol.x[:nm + prob.nc]
-            # -- the release test: an enforced pair the data contradict is dropped (tabu) and the rounds rerun
-            if not release_test or not prob.pairs or _release == MAX_RELEASE_PASSES:
+            if merged_now:
+                chosen = None  # the families changed: choose again
+                continue
+            idx_pairs, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg,
+                                                start_tol_deg if sol is None else None)
+            pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu
+            if sol is None:
+                pairs = _seed_pairs(pairs, labels, prob.fam, fam_group)
+            sizes = np.bincount(prob.fam[prob.fam >= 0], minlength=len(names))
+            structures = choose_structures(sorted(pairs), sizes, fam_group)
+            enforced = {p for st in structures for p in st.pairs()}
+            rounds_log.append({"round": rnd, "lens": "start" if sol is None else "fitted",
+                               "pairs": [[list(names[labels[r["pair"][0]]]), list(names[labels[r["pair"][1]]]),
+                                          r["angle_deg"], r["tol_deg"], r["orthogonal"]] for r in table],
+                               "enforced": sorted([list(names[a]), list(names[b])] for a, b in enforced)})
+            if sol is not None and enforced == chosen:
                 break
-            released = release_pairs(prob, sol, x, pairs, sizes, fam_group, names, bounds_of, tol, max_nfev,
-                                     orth_tol_deg, orth_cap_deg)
-            nfev += sum(r.pop("nfev") for r in released)
-            bad = [r for r in released if r["contradicted"]]
-            released_log += [{**r, "pass": _release} for r in released]
-            if not bad:
-                break
-            worst = max(bad, key=lambda r: r["_excess"])
-            tabu.add(worst["_pair"])
-            prob.set_structures(x, [], [], labels)  # the next rounds choose again without that pair
-        for r in released_log:
-            r.pop("_pair", None)
-            r.pop("_excess", None)
+            if chosen is not None:  # a pair dropped twice is not tried again (no cycles)
+                for p in chosen - enforced:
+                    drops[p] = drops.get(p, 0) + 1
+                tabu |= {p for p, k in drops.items() if k >= 2}
+            chosen = enforced
+            prob.set_structures(x, structures, sorted(enforced), labels)
+            sol = prob.solve(x, bounds_of, tol, max_nfev)
+            nfev += sol.nfev
+            njev += sol.njev or 0
+            x = sol.x[:nm + prob.nc]
     else:
         sol = prob.solve(x, bounds_of, tol, max_nfev)
         nfev += sol.nfev
@@ -844,7 +758,6 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         diag["unconstrained_families"] = [list(names[f]) for f in labels if f not in used]
         diag["merged_families"] = merged_log
         diag["structure_rounds"] = rounds_log
-        diag["release_tests"] = released_log
         diag["dropped_constraints"] = sorted([list(names[a]), list(names[b])] for a, b in drops
                                              if (a, b) not in set(prob.pairs))
         if not prob.pairs:

@@ -13,7 +13,6 @@ import pytest
 from core import lens
 from core.geometry import point_residuals, scatter, smallest_eigvec
 from metrics.accuracy import angular_error
-from solvers import registry
 from solvers.curves import CurveSet
 from solvers.fit import fit_curves, rim_arcs
 from solvers.objective import Packed, choose_structures, pixel_scale
@@ -216,33 +215,3 @@ def test_multistart_reports_every_start(eqs):
     assert d["multistart_cost_spread"] >= 0.0
     one = fit_curves(cs, "kannala_brandt", manhattan=True, max_points_per_curve=40, start_fovs_deg=()).diagnostics
     assert len(one["multistart"]) == 1
-
-
-def test_a_false_pair_the_constrained_lens_makes_look_orthogonal_is_released(tmp_path):
-    """The board scene at tilt3 (exact curves of its render's truth, 192 px): the room's x axis and the
-    board's columns are 93.0 deg apart, yet at the lens fitted with them orthogonal they look it; refitted
-    without that pair they are not, and the pair goes."""
-    pytest.importorskip("mitsuba")
-    from scenes import render as R
-    from scenes.plugin import register
-
-    register()
-    m = lens.preset("equisolid", (192, 192), 185.0)
-    res = R.render_fisheye("target", m, pose="tilt3", spp=1, seed=0, cache_dir=str(tmp_path))
-    cs = from_truth(res["truth.json"], sigma_px=0.1, seed=0)
-    # the room's axes x, y, z (truth families 0-2) and the board's rows and columns (3, 4)
-    assert set(cs.families.tolist()) == {0, 1, 2, 3, 4}
-    kw = {"curves": cs, "nominal_fov_deg": 185.0, "max_points_per_curve": 60}
-    off = registry.solve("equisolid+manhattan", release_test=False, **kw)
-    on = registry.solve("equisolid+manhattan", **kw)
-    pairs_off, pairs_on = _pairs(off.diagnostics), _pairs(on.diagnostics)
-    assert (0, 4) in pairs_off and (0, 4) not in pairs_on
-    tests = on.diagnostics["release_tests"]
-    bad = [t for t in tests if t["contradicted"]]
-    # measured: at the constrained lens x / board columns look 88.3 deg; released, 87.1 deg (the truth:
-    # 87.0); every other pair within 0.4 deg of 90 when released
-    assert [tuple(sorted((a[1], b[1]))) for a, b in (t["pair"] for t in bad)] == [(0, 4)]
-    assert 86.0 < bad[0]["angle_deg"] < 88.5
-    assert all(t["angle_deg"] > 89.0 for t in tests if not t["contradicted"])
-    # measured 54.5 -> 1.64 arcmin
-    assert _err(m, off)["mean"] > 20.0 and _err(m, on)["mean"] < 4.0
