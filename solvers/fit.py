@@ -227,6 +227,18 @@ class FitResult:
     diagnostics: dict = field(default_factory=dict)
 
 
+def usable_curves(curves, reject_rim=True):
+    """The curves a fit uses: rim arcs left out (:func:`rim_arcs`, when the curves carry a circle and
+    ``reject_rim``), then :func:`check_curves` about the circle's centre (the image centre without one).
+
+    Returns ``(usable indices, rim)``, ``rim`` as :func:`rim_arcs` gives it; UsageError as
+    :func:`check_curves` raises it.
+    """
+    cx0, cy0, R, _ = _circle_of(curves)
+    rim = rim_arcs(curves, (cx0, cy0, R)) if reject_rim and curves.circle is not None else []
+    return check_curves(curves, (cx0, cy0), exclude=[i for i, _ in rim]), rim
+
+
 def _circle_of(curves):
     w, h = curves.image_size
     if curves.circle is not None:
@@ -550,8 +562,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     if residual not in ("pixel", "angle"):
         raise UsageError(f"residual must be 'pixel' or 'angle', got {residual!r}")
     cx0, cy0, R, circle_src = _circle_of(curves)
-    rim = rim_arcs(curves, (cx0, cy0, R)) if reject_rim and curves.circle is not None else []
-    usable = check_curves(curves, (cx0, cy0), exclude=[i for i, _ in rim])
+    usable, rim = usable_curves(curves, reject_rim)
     cs = curves.subset(usable)
     key, names = _family_keys(cs)
     cs.families = key

@@ -481,9 +481,10 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         scored = [i for i in cands if folds[i]]
         if len(scored) < 2:
             return
-        lead = min(scored, key=lambda i: (sum(f["total"] for f in folds[i]), i))
+        total = {i: float(sum(f["total"] for f in folds[i])) for i in scored}
+        lead = min(scored, key=lambda i: (total[i], i))
         for i in scored:
-            rows[i]["heldout"] = float(sum(f["total"] for f in folds[i]))
+            rows[i]["heldout"] = total[i]
             rows[i]["heldout_z"] = float(heldout_z(folds[i], folds[lead]))
             rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
 

@@ -56,8 +56,8 @@ from dataclasses import replace
 import numpy as np
 
 from core.errors import UsageError
-from core.geometry import point_residuals, scatter, smallest_eigvec
-from solvers.fit import check_curves, rim_arcs
+from core.geometry import great_circle_residuals
+from solvers.fit import usable_curves
 from solvers.grid import board_residuals
 from solvers.objective import Packed, pixel_scale, run_correlation
 from solvers.observability import MAX_SIGMA2_PX, credible
@@ -196,8 +196,8 @@ def leave_one_out(curves, boards, g):
 def heldout_objective(lens, curves, boards=(), max_points_per_curve=200):
     """The fit's own objective on a photo ``lens`` was not fitted to.
 
-    Each usable curve (rim arcs and unusable curves left out as the fit
-    leaves them out) gets its best great circle under the fixed lens (a
+    Each curve the fit would use (:func:`solvers.fit.usable_curves`) gets
+    its best great circle under the fixed lens (a
     free pole: the photo's structure is not assumed), its points' residuals
     in px across the curve (:func:`solvers.objective.pixel_scale`), their
     sum of squares divided by the residuals' correlation ``F``
@@ -219,19 +219,16 @@ def heldout_objective(lens, curves, boards=(), max_points_per_curve=200):
            "n_points": 0, "n_corners": 0, "invalid_frac": 0.0,
            "_line_sq": np.zeros(0), "_corner_sq": np.zeros(0)}
     if curves is not None and len(curves):
-        circle = curves.circle
-        rim = rim_arcs(curves, circle) if circle is not None else []
         try:
-            usable = check_curves(curves, circle[:2] if circle is not None else lens.principal_point,
-                                  exclude=[i for i, _ in rim])
+            usable, _ = usable_curves(curves)
         except UsageError:  # too few usable curves in this photo: nothing to predict
             usable = []
         if usable:
             pk = Packed.from_curves(curves.subset(usable), max_points_per_curve)
             rays, ok = lens.rays(pk.u, pk.v)
             rays = np.where(ok[:, None], rays, 0.0)
-            poles = smallest_eigvec(scatter(rays, pk.idx, pk.n_curves))
-            res = point_residuals(rays, poles, pk.idx) / pixel_scale(lens, pk, rays, poles)[pk.idx]
+            res, poles = great_circle_residuals(rays, pk.idx, pk.n_curves)
+            res = res / pixel_scale(lens, pk, rays, poles)[pk.idx]
             F = run_correlation(res[ok], pk.idx[ok]) if np.any(ok) else 1.0
             sq = np.where(ok, res ** 2, np.nan)
             bad = float(np.mean(~ok))
