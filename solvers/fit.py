@@ -448,6 +448,114 @@ class _Problem:
                              max_nfev=max_nfev, bounds=bounds)
 
 
+#: function evaluations of each release fit (from the final solution; the test needs where the released
+#: pair moves the lens, not its last digit; a fit not run to convergence stays nearer the constrained
+#: lens, which only makes the test call fewer pairs contradicted)
+RELEASE_NFEV = 15
+
+
+def release_pairs(prob, x, cost, pairs, sizes, fam_group, names, bounds_of, tol, lens_at,
+                  orth_tol_deg=ORTH_TOL_DEG, orth_cap_deg=ORTH_CAP_DEG, max_nfev=RELEASE_NFEV):
+    """The release test of every enforced orthogonal pair: is it orthogonal at a lens that does not assume it?
+
+    The check at the constrained solution alone cannot see a false pair: the
+    lens fitted with the constraint bends until the pair looks orthogonal
+    (measured: the target render at tilt3, the room's x axis and the board's
+    columns, 93.0 deg apart, look 88.3-89.1 deg at the constrained lens).  So
+    for each pair of ``prob.pairs`` the structures are chosen again from the
+    other candidate ``pairs`` (:func:`solvers.objective.choose_structures`), the
+    fit is rerun from ``x`` for ``max_nfev`` evaluations, and the pair is
+    judged at that lens by the rule that chose it
+    (:func:`solvers.objective.orthogonal_pairs`: within ``max(orth_tol_deg,
+    3 sigma)`` of 90 deg), ``sigma`` including the released lens's own
+    uncertainty (:func:`_angle_sd`: a release that frees the scale frees the
+    angle, and an angle the data cannot fix contradicts nothing).  Further
+    from 90 deg, the pair is ``contradicted``.
+
+    The test only reports: the fit keeps its pairs.  Dropping the
+    contradicted pair and fitting again was tried and reverted: on real
+    ``imgBack1`` with ``kannala_brandt+manhattan`` it turned a flagged 4.0 px
+    lens into an unflagged 9.2 px one.  What a contradicted pair can cost is
+    stated instead: the released lens (``lens_at(x)``) goes beside the row,
+    and the pipeline counts its distance in the uncertainty.  ``prob`` is left
+    as it was.
+
+    Returns
+    -------
+    list of dict: ``pair`` (family names), ``angle_deg``, ``tol_deg``, ``lens_sigma_deg``, ``chi2`` (what
+    the release gains, ``2 (cost - cost_released) / (s^2 F)``, ``F`` the residuals' correlation),
+    ``contradicted``, ``nfev``, and for a contradicted pair ``released_lens`` (a lens dict or None).
+    """
+    saved = (prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels)
+    labels = list(prob.labels)
+    pos = {f: k for k, f in enumerate(labels)}
+    F = run_correlation(prob.terms(np.concatenate([x, np.zeros(prob.nq)]))["res"], prob.pk.idx)
+    out = []
+    try:
+        for p in sorted(saved[1]):
+            structures = choose_structures(sorted(set(pairs) - {p}), sizes, fam_group)
+            prob.set_structures(x, structures, sorted({q for st in structures for q in st.pairs()}), labels)
+            s2 = prob.solve(x, bounds_of, tol, max_nfev)
+            var = max(float(np.mean(prob.terms(s2.x)["res"] ** 2)), 1e-30)
+            v, sig, _ = prob.free_analysis(s2.x, labels)
+            a, b = sorted((pos[p[0]], pos[p[1]]))
+            _, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg)
+            row = next(r for r in table if r["pair"] == [a, b])
+            lens_sd = _angle_sd(prob, s2, labels, a, b, F)
+            tol_all = max(float(row["tol_deg"]), 3.0 * math.hypot(float(row["sigma_deg"]), lens_sd))
+            bad = bool(90.0 - float(row["angle_deg"]) > tol_all)
+            r = {"pair": [list(names[p[0]]), list(names[p[1]])], "angle_deg": float(row["angle_deg"]),
+                 "tol_deg": tol_all, "lens_sigma_deg": lens_sd,
+                 "chi2": 2.0 * (float(cost) - float(s2.cost)) / (var * F), "contradicted": bad,
+                 "nfev": int(s2.nfev)}
+            if bad:
+                L = lens_at(s2.x)
+                r["released_lens"] = None if L is None else L.to_dict()
+            out.append(r)
+    finally:
+        prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels = saved
+    return out
+
+
+def _angle_sd(prob, s2, labels, a, b, F, rel_step=1e-6):
+    """Standard error (deg) of the free angle between families ``labels[a]``, ``labels[b]`` from the
+    uncertainty of the fitted lens of ``s2`` alone (its covariance times ``F``; the angle's derivative
+    by forward differences in the lens part of the vector)."""
+    k = prob.nm + prob.nc
+
+    def angle(xv):
+        v, _, _ = prob.free_analysis(xv, labels)
+        return float(pair_angles(v)[a, b])
+
+    x0 = np.asarray(s2.x, float)
+    a0 = angle(x0)
+    J = np.zeros(k)
+    for i in range(k):
+        h = rel_step * max(1.0, abs(x0[i]))
+        xp = x0.copy()
+        xp[i] += h
+        J[i] = (angle(xp) - a0) / h
+    C = parameter_covariance(s2.jac, s2.fun)[:k, :k] * max(float(F), 1.0)
+    return float(math.sqrt(max(float(J @ C @ J), 0.0)))
+
+
+def _lens_of(m, cls, family, image_size, xm, circle, theta_nom):
+    """The zoo lens of a fitted model ``m`` (the problem's model at vector ``xm``; ``theta_nom`` the rim's
+    field angle where no rim point maps): ``(lens or None, reason, params, principal point, rim theta mean
+    deg or nan)``."""
+    cx0, cy0, R = circle
+    params = cls.params_from_vector(xm, R)
+    pp = m.principal_point
+    # field of view of the fitted lens: the largest theta it reaches on the circle
+    ru, rv = _rim_points(cx0, cy0, R, 360)
+    rr, rok = m.rays(ru, rv)
+    rim_theta = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2])
+    rim_max = float(np.max(rim_theta[rok])) if np.any(rok) else theta_nom
+    lens, reason = build_lens(family, image_size, pp, params, rim_max)
+    rim_mean = float(math.degrees(np.mean(rim_theta[rok]))) if np.any(rok) else float("nan")
+    return lens, reason, params, pp, rim_mean
+
+
 def _start_fovs(cls, nominal, given):
     """The nominal field of view first, then the multi-start's others within the model's limit."""
     fovs = [float(nominal)] + [float(f) for f in (MULTISTART_FOVS_DEG if given is None else given)]
@@ -477,7 +585,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
                tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
                orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
                max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0,
-               grid_correlated=True) -> FitResult:
+               grid_correlated=True, release_test=False) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
@@ -548,6 +656,12 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         solution (:func:`solvers.objective.run_correlation`), and fit again: a
         curve's residuals err smoothly, ``F`` of them one measurement, while
         the corners are measured each on its own (both in px).
+    release_test : bool
+        With the constrained structures: at the final solution, refit with
+        each enforced pair released in turn and judge it there
+        (:func:`release_pairs`; reported in ``diagnostics["release_tests"]``,
+        the fit itself unchanged).  About :data:`RELEASE_NFEV` evaluations
+        per pair.
 
     Returns
     -------
@@ -710,16 +824,8 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
             x_sol = sol.x
         rejected = [int(usable[i]) for i in np.nonzero(prob.w < 0.1)[0]]
     t = prob.terms(x_sol)
-    m = t["m"]
-    params = cls.params_from_vector(x_sol[:nm], R)
-    pp = m.principal_point
-    # field of view of the fitted lens: the largest theta it reaches on the circle
-    ru, rv = _rim_points(cx0, cy0, R, 360)
-    rr, rok = m.rays(ru, rv)
-    rim_theta = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2])
-    rim_theta_max = float(np.max(rim_theta[rok])) if np.any(rok) else theta_nom
-    lens, lens_reason = build_lens(family, cs.image_size, pp, params, rim_theta_max)
-    rim_mean_deg = float(math.degrees(np.mean(rim_theta[rok]))) if np.any(rok) else float("nan")
+    lens, lens_reason, params, pp, rim_mean_deg = _lens_of(t["m"], cls, family, cs.image_size, x_sol[:nm],
+                                                           (cx0, cy0, R), theta_nom)
     collapse = ""
     if not (0.5 * math.degrees(theta_nom) <= rim_mean_deg <= 1.5 * math.degrees(theta_nom)):
         collapse = (f"degenerate minimum: the image circle maps to theta = {rim_mean_deg:.1f} deg "
@@ -779,6 +885,15 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         diag["vanishing_directions"] = ([t["dirs"][f].tolist() for f in sorted(used)] if prob.hard
                                         else t["vd"].tolist() if "vd" in t else [])
         diag["free_orthogonality_arcmin"] = [abs(90.0 - float(ang[ix[a], ix[b]])) * 60.0 for a, b in prob.pairs]
+        if release_test and prob.pairs and prob.hard:
+            def lens_at(xv):
+                L, *_ = _lens_of(prob.terms(xv)["m"], cls, family, cs.image_size, xv[:nm], (cx0, cy0, R),
+                              theta_nom)
+                return L
+
+            diag["release_tests"] = release_pairs(prob, x_sol[:nm + prob.nc], float(sol.cost), pairs, sizes,
+                                                  fam_group, names, bounds_of, tol, lens_at, orth_tol_deg,
+                                                  orth_cap_deg)
     if robust:
         diag["robust_rounds"] = rounds
         diag["curve_weights"] = prob.w.tolist()

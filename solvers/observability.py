@@ -403,7 +403,11 @@ def judge(obs, circle_method, circle_measurement, prior):
     stat = 2.0 * float(obs.get("sigma_px_mean", 0.0) or 0.0)
     valley = float(obs.get("valley_px_2sigma", 0.0) or 0.0)
     model = math.sqrt(2.0) * float(obs.get("alternative_px", 0.0) or 0.0) if obs.get("alternative_credible") else 0.0
-    s2 = math.sqrt(stat ** 2 + valley ** 2 + model ** 2)
+    # an enforced orthogonal pair the data contradict when it is released (solvers.fit.release_pairs): the
+    # lens without it is the other estimate, counted as a second family is
+    cp = obs.get("contradicted_pair") or {}
+    released = math.sqrt(2.0) * float(cp.get("released_px", 0.0) or 0.0)
+    s2 = math.sqrt(stat ** 2 + valley ** 2 + model ** 2 + released ** 2)
     obs["uncertainty_px_2sigma"] = s2
     if not np.isfinite(s2) or s2 > MAX_SIGMA2_PX:
         cue = ("another photo of the same camera, or a target tilted against the optical axis"
@@ -415,6 +419,12 @@ def judge(obs, circle_method, circle_measurement, prior):
         if sc > 0 and not obs.get("centre_refined"):
             cue += ", or a solver that fits the centre (the principal point is the image circle's, +- %.2g px)" % sc
         alt = f"; {obs['alternative']} differs by {obs['alternative_px']:.3g} px" if model else ""
+        if released:
+            (ga, fa), (_, fb) = cp["pair"]
+            alt += (f"; the families {fa} and {fb} of photo {ga + 1} are held orthogonal, but released they are "
+                    f"{cp['angle_deg']:.2f} deg apart (tolerance {cp['tol_deg']:.2g}) and the lens moves by "
+                    f"{cp['released_px']:.3g} px")
+            cue += ", or a scene whose line families are orthogonal where they look it (a solver without +manhattan)"
         flags.append(f"the lines do not determine the lens: 2-sigma uncertainty {s2:.3g} px (disc mean: "
                      f"statistical {stat:.3g} px, residuals {float(obs.get('residual_correlation', 1.0)):.3g}x "
                      f"correlated; the valley {valley:.3g} px, a in [{a_lo:.3g}, {a_hi:.3g}]"

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
+from core import lens as _lens
 from core.errors import UsageError
 from solvers import extract, registry
 from solvers.circle import circle_tangent, image_circle
@@ -419,17 +420,19 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
             grid_log.append(log)
         t["grid_s"] = time.perf_counter() - t0
 
-    def fit(cs, name=solver, **extra):
+    def fit(cs, name=solver, release=False, **extra):
+        """One solver on ``cs``; ``release``: the final solve also runs the release test of its pairs."""
         if boards:
             extra = {"boards": boards, **extra}
         fitted, held = split_holdout(cs, holdout, seed)
         if check:
             check_degenerate(fitted, name, _centre(cs, circ))
-        res = _solve(name, fitted, nominal, max_points_per_curve, **extra)
+        last = {"release_test": True} if release else {}
+        res = _solve(name, fitted, nominal, max_points_per_curve, **extra, **({} if fov_deg is not None else last))
         check_fit(res, name, nominal)
         if fov_deg is not None:
             res = _solve(name, fitted, nominal, max_points_per_curve,
-                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)), **extra)
+                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)), **extra, **last)
             check_fit(res, name, nominal)
         return res, fitted, held
 
@@ -565,6 +568,12 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     obs = {}
     if observe:
         t0 = time.perf_counter()
+        if res.diagnostics.get("constraints"):
+            # the release test of the enforced orthogonal pairs, on the final fit (refitted: the same
+            # inputs give the same lens; auto's families are fitted with the centre as select fits it)
+            again = {} if auto is None else {"refine_centre": method == "full-frame" or circ is None}
+            rel, _, _ = fit(curves, res.diagnostics.get("chosen_solver") or solver, release=True, **again)
+            res.diagnostics["release_tests"] = rel.diagnostics.get("release_tests", [])
         if auto is None:
             obs = measure(res, fitted)
             obs.update(second_opinion(solver, res, obs["residual_correlation"],
@@ -592,6 +601,14 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                              f"by {lens_disagreement(res.lens, auto.best.lens):.3g} px; would settle it: another "
                              f"photo of the same camera, a target tilted against the optical axis, or the field "
                              f"of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
+        bad = [r for r in res.diagnostics.get("release_tests", []) if r["contradicted"]]
+        if bad:  # what the contradicted pair can cost: how far the lens moves without it
+            gap = [lens_disagreement(res.lens, _lens.from_dict(r["released_lens"])) if r.get("released_lens")
+                   else float("inf") for r in bad]
+            k = int(np.argmax(gap))
+            obs["contradicted_pair"] = {"pair": bad[k]["pair"], "angle_deg": bad[k]["angle_deg"],
+                                        "tol_deg": bad[k]["tol_deg"], "released_px": float(gap[k]),
+                                        "n_contradicted": len(bad)}
         if fov_deg is not None:
             obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
         flags += judge(obs, method, measured, fov_deg)

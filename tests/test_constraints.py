@@ -215,3 +215,63 @@ def test_multistart_reports_every_start(eqs):
     assert d["multistart_cost_spread"] >= 0.0
     one = fit_curves(cs, "kannala_brandt", manhattan=True, max_points_per_curve=40, start_fovs_deg=()).diagnostics
     assert len(one["multistart"]) == 1
+
+
+def test_the_release_test_finds_the_false_pair_the_constrained_lens_makes_look_orthogonal(tmp_path):
+    """The board scene at tilt3 (exact curves of its render's truth, 192 px): the room's x axis and the
+    board's columns are 93.0 deg apart, yet the lens fitted with them orthogonal makes them look it.
+    Released (refitted without that pair) they are not; every true pair still is.  The fit keeps its
+    pairs; the pipeline states what the false one can cost and flags the result."""
+    pytest.importorskip("mitsuba")
+    from scenes import render as R
+    from scenes.plugin import register
+    from solvers import registry
+    from solvers.observability import lens_disagreement
+    from solvers.pipeline import calibrate
+
+    register()
+    m = lens.preset("equisolid", (192, 192), 185.0)
+    res = R.render_fisheye("target", m, pose="tilt3", spp=1, seed=0, cache_dir=str(tmp_path))
+    cs = from_truth(res["truth.json"], sigma_px=0.1, seed=0)
+    # the room's axes x, y, z (truth families 0-2) and the board's rows and columns (3, 4)
+    assert set(cs.families.tolist()) == {0, 1, 2, 3, 4}
+    kw = {"curves": cs, "nominal_fov_deg": 185.0, "max_points_per_curve": 60}
+    off = registry.solve("equisolid+manhattan", **kw)
+    on = registry.solve("equisolid+manhattan", release_test=True, **kw)
+    assert "release_tests" not in off.diagnostics
+    assert _pairs(off.diagnostics) == _pairs(on.diagnostics) and (0, 4) in _pairs(on.diagnostics)
+    assert on.lens.to_dict() == off.lens.to_dict()  # the test reports; the fit is unchanged
+    tests = on.diagnostics["release_tests"]
+    bad = [t for t in tests if t["contradicted"]]
+    # measured: released, 87.10 deg (tolerance 1.74; the truth 87.0); every true pair within 0.2 deg of 90
+    assert [tuple(sorted((a[1], b[1]))) for a, b in (t["pair"] for t in bad)] == [(0, 4)]
+    assert 86.0 < bad[0]["angle_deg"] < 88.5
+    assert all(t["angle_deg"] > 89.0 for t in tests if not t["contradicted"])
+    # the lens without the false pair is the better one (measured 54.5 -> 2.60 arcmin)
+    released = lens.from_dict(bad[0]["released_lens"])
+    assert _err(m, off)["mean"] > 20.0
+    assert angular_error(m, released, align_rotation=True)["mean"] < 0.25 * _err(m, off)["mean"]
+    # through the pipeline: the false pair named, what it can cost in the stated 2-sigma, which covers the
+    # true error (measured: released 1.04 px away, 2-sigma 3.51 px, true 1.07 px)
+    cal = calibrate(curves=cs, solver="equisolid+manhattan", circle=None, max_points_per_curve=60)
+    cp = cal.observability["contradicted_pair"]
+    assert tuple(sorted(f for _, f in cp["pair"])) == (0, 4)
+    assert cp["released_px"] > 0.5
+    assert cal.observability["uncertainty_px_2sigma"] >= math.sqrt(2.0) * cp["released_px"]
+    assert cal.flagged and any("held orthogonal, but released" in f for f in cal.flags)
+    assert cal.observability["uncertainty_px_2sigma"] >= lens_disagreement(m, cal.lens) > 0.5
+
+
+def test_a_contradicted_pair_counts_in_the_uncertainty_and_flags():
+    """judge: a contradicted pair whose release moves the lens 1.6 px is a second estimate (2-sigma
+    sqrt 2 x 1.6 = 2.26 px > 2) and flags a result that is otherwise well determined; without it, not."""
+    from solvers.observability import MAX_SIGMA2_PX, judge
+
+    base = {"sigma_px_mean": 0.1, "valley_px_2sigma": 0.2, "a_range": (0.99, 1.01), "rim_theta_deg": 92.0}
+    assert judge(dict(base), "auto", None, None) == []
+    obs = dict(base, contradicted_pair={"pair": [[0, 0], [0, 4]], "angle_deg": 87.1, "tol_deg": 1.7,
+                                        "released_px": 1.6, "n_contradicted": 1})
+    flags = judge(obs, "auto", None, None)
+    assert obs["uncertainty_px_2sigma"] == pytest.approx(math.sqrt(0.2 ** 2 + 0.2 ** 2 + 2 * 1.6 ** 2))
+    assert obs["uncertainty_px_2sigma"] > MAX_SIGMA2_PX
+    assert len(flags) == 1 and "families 0 and 4 of photo 1" in flags[0] and "87.10 deg" in flags[0]
