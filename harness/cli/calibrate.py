@@ -52,7 +52,8 @@ EPILOG = """examples:
 exit codes: 0 ok; 2 bad or degenerate input (unreadable image, fewer than three usable curves,
 all curves through the centre, too few families for the solver, no valid lens); 3 flagged: the
 model and diagnostics are written, but the data cannot determine the lens (a full-frame image
-without a field of view, a camera looking along the scene's axes, a single frontal target):
+without a field of view, a camera looking along the scene's axes, a single frontal target, two
+line families held orthogonal that are not when the fit is run without assuming it):
 the one line printed says what would settle it (another photo, --fov, a tilted target)."""
 
 
