@@ -43,6 +43,18 @@ SMOOTH_FRAC = 0.2
 MIN_CORNERS = 20
 #: pixel step of the finite differences of a corner's pixel scale
 SCALE_STEP_PX = 0.5
+#: a corner is kept while its point asymmetry (:func:`corner_asymmetry`) stays at or below this: an
+#: X-junction is point-symmetric (0), one displaced by d from the point scores about (4 / pi) d / r on a
+#: circle of radius r, so 0.3 keeps a junction within about a quarter of the sampling radius; an
+#: L-junction (a square's corner on the board's border, where the detector may put a corner) scores
+#: about 0.5.  Measured: a rendered board's inner corners at most 0.04 and its border's L-junctions
+#: 0.49-0.63 (tests/test_grid.py); the urban photos' 144 detected corners at most 0.10; the detected
+#: border column of the target render at tilt3 (L-junctions) 0.49-0.63; the 190-degree set's detected
+#: corners 4-9 px off the published ones 0.35-0.51, those within 0.7 px of them at most 0.20
+ASYMMETRY_MAX = 0.3
+#: sampling radii of the asymmetry, as fractions of the corner's smallest grid spacing (inside its four
+#: squares)
+ASYMMETRY_RADII = (0.25, 0.4)
 
 
 @dataclass
@@ -103,19 +115,56 @@ def grid_consistent(corners, shape, frac=SMOOTH_FRAC):
     return True, ""
 
 
-def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS):
+def corner_asymmetry(grey, corners, ij, radii=ASYMMETRY_RADII, n=32):
+    """How far each detected corner is from a checkerboard X-junction: the point asymmetry of the image
+    about it, ``mean |I(c + v) - I(c - v)| / contrast`` over ``n`` directions on circles of radius
+    ``f * s`` (``f`` of ``radii``, ``s`` the corner's smallest spacing to its grid neighbours, at least
+    1.5 px), the largest over the radii; ``contrast`` the 90th minus the 10th percentile on the circle.
+
+    An X-junction looks the same turned by 180 deg about its centre (0); a point off the junction, or an
+    L-junction on the board's border, does not (about 0.5).  ``grey`` float or 8-bit, ``ij`` the grid
+    indices (column, row).  Returns ``(n_corners,)`` float.
+    """
+    g = cv2.GaussianBlur(np.asarray(grey, np.float32), (0, 0), 0.7)
+    c = np.asarray(corners, float)
+    ij = np.asarray(ij, int)
+    pos = {(int(a), int(b)): k for k, (a, b) in enumerate(ij)}
+    s = np.full(len(c), np.inf)
+    for k, (a, b) in enumerate(ij):
+        for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            j = pos.get((int(a) + da, int(b) + db))
+            if j is not None:
+                s[k] = min(s[k], float(np.hypot(*(c[j] - c[k]))))
+    s[~np.isfinite(s)] = 2.0 * 1.5 / min(radii)
+    th = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    worst = np.zeros(len(c))
+    for f in radii:
+        r = np.maximum(f * s, 1.5)[:, None]
+        x = (c[:, :1] + r * np.cos(th)).astype(np.float32)
+        y = (c[:, 1:] + r * np.sin(th)).astype(np.float32)
+        v = cv2.remap(g, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        contrast = np.maximum(np.percentile(v, 90, axis=1) - np.percentile(v, 10, axis=1), 1e-6)
+        e = np.mean(np.abs(v - np.roll(v, n // 2, axis=1)), axis=1) / contrast
+        worst = np.maximum(worst, e)
+    return worst
+
+
+def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS, asymmetry_max=ASYMMETRY_MAX):
     """The checkerboard of a fisheye photo, with its corners' grid indices: ``(boards, log)``.
 
     Each minimal pattern size of ``sizes`` is tried with
     ``cv2.findChessboardCornersSBWithMeta`` (exhaustive, sub-pixel accurate,
     ``CALIB_CB_LARGER``: a partly hidden or larger board is found as the
     grid actually seen); detections failing :func:`grid_consistent` are
-    rejected and the largest one left is kept (one board a photo).
+    rejected, corners that are no X-junction (:func:`corner_asymmetry` above
+    ``asymmetry_max``: the border's L-junctions, corners off their junction)
+    are left out, and the largest detection left is kept (one board a photo).
 
     Returns
     -------
     boards : list of Board (empty or one)
-    log : list of dict, one per size tried (``size``, ``found``, ``n``, ``why``)
+    log : list of dict, one per size tried (``size``, ``found``, ``n``, ``dropped`` (corners no
+    X-junction), ``why``)
     """
     g = _grey8(np.asarray(image))
     flags = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_LARGER
@@ -129,14 +178,19 @@ def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS):
             row["n"] = len(c)
             good, why = (False, "corner count does not match the grid") if len(c) != rows * cols else \
                 grid_consistent(c, (rows, cols))
+            k = np.arange(len(c))
+            ij = np.stack([k % cols, k // cols], 1).astype(float)
+            if good:
+                keep = corner_asymmetry(g, c, ij) <= asymmetry_max
+                row["dropped"] = int(np.count_nonzero(~keep))
+                c, ij = c[keep], ij[keep]
             if good and len(c) < min_corners:
                 good, why = False, f"fewer than {min_corners} corners"
             row["accepted"] = bool(good)
             if why:
                 row["why"] = why
             if good and (best is None or len(c) > len(best.corners)):
-                k = np.arange(rows * cols)
-                best = Board(c, np.stack([k % cols, k // cols], 1).astype(float), int(group), (cols, rows))
+                best = Board(c, ij, int(group), (cols, rows))
         log.append(row)
     return ([best] if best is not None else []), log
 

@@ -114,3 +114,33 @@ def test_the_grid_leaves_a_photo_without_a_board_unchanged():
     b = pipeline.calibrate(img, grid=True, **kw)
     assert a.diagnostics["x"] == b.diagnostics["x"] and "grid" not in b.diagnostics
     assert b.diagnostics["boards"]["n_boards"] == 0
+
+
+def test_corner_asymmetry_tells_x_junctions_from_border_corners_and_points_off_them():
+    """The point asymmetry of a rendered board: its inner corners are X-junctions (point-symmetric); the
+    lattice points on the board's border are L-junctions (one dark square of four, about 0.5); a true
+    corner moved off its junction scores about (4 / pi) d / r on a circle of radius r."""
+    from solvers.grid import ASYMMETRY_MAX, ASYMMETRY_RADII, corner_asymmetry
+
+    m = lens.preset("equisolid", (384, 384), 185.0)
+    img = _board_image(m)
+    cols, rows = PATTERN
+    b, a = np.mgrid[-1:rows + 1, -1:cols + 1]  # the inner corners are 0..cols-1, the border one square out
+    ij = np.stack([a.ravel(), b.ravel()], 1).astype(float)
+    px, ok = m.project(_corners_world(ij))
+    assert np.all(ok)
+    inner = (ij[:, 0] >= 0) & (ij[:, 0] < cols) & (ij[:, 1] >= 0) & (ij[:, 1] < rows)
+    extreme = np.isin(ij[:, 0], (-1, cols)) & np.isin(ij[:, 1], (-1, rows))
+    e = corner_asymmetry(img, px, ij)
+    # measured: inner at most 0.04; border (L-junctions) 0.49-0.63
+    assert np.max(e[inner]) < 0.5 * ASYMMETRY_MAX
+    assert np.min(e[~inner & ~extreme]) > ASYMMETRY_MAX
+    # inner corners moved by a tenth of their smallest spacing (1.0-1.4 px) along a diagonal: beyond the
+    # bound (measured median 0.40)
+    d = np.min(np.linalg.norm(px[inner][:, None] - px[inner][None], axis=2) + 1e9 * np.eye(inner.sum()), axis=1)
+    moved = px[inner] + (0.1 * d)[:, None] * np.array([np.sqrt(0.5), np.sqrt(0.5)])
+    em = corner_asymmetry(img, moved, ij[inner])
+    assert np.median(em) > ASYMMETRY_MAX
+    # the prediction (4 / pi) d / r at the smaller radius (0.51): within a factor 1.6 (blur, perspective)
+    pred = 4.0 / np.pi * 0.1 / min(ASYMMETRY_RADII)
+    assert pred / 1.6 < np.median(em) < 1.6 * pred
