@@ -135,7 +135,7 @@ def corner_asymmetry(grey, corners, ij, radii=ASYMMETRY_RADII, n=32):
             j = pos.get((int(a) + da, int(b) + db))
             if j is not None:
                 s[k] = min(s[k], float(np.hypot(*(c[j] - c[k]))))
-    s[~np.isfinite(s)] = 2.0 * 1.5 / min(radii)
+    s[~np.isfinite(s)] = 3.0 / min(radii)  # a corner without a grid neighbour: its smallest circle 3 px
     th = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
     worst = np.zeros(len(c))
     for f in radii:

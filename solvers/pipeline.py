@@ -440,6 +440,9 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     if method != "full-frame":
         sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0)
     prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
+    # auto fits one centre for every family: the circle's where it was measured (its uncertainty joins
+    # each family's), so that the criterion compares shapes and not a shape against a shifted centre
+    centre_free = method == "full-frame" or circ is None
 
     def measure(res, fitted, family=None):
         """The uncertainty of one fit: correlation, statistics, the valley (as ``family`` can follow it)."""
@@ -452,7 +455,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                                                            inflate=F, boards=boards)["a_range_open"])
         return o
 
-    def heldout(cs, rows, fits, centre_free):
+    def heldout(cs, rows, fits):
         """Leave-one-photo-out for ``auto`` on several photos: every candidate whose misfit the lines' own
         residual covers (:func:`solvers.selection.within_residual`: the others the lines already rule out)
         refitted without each photo in turn and scored on it (:func:`solvers.selection.heldout_objective`);
@@ -494,9 +497,6 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     def select(cs):
         """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
         rows, fits, errors = [], [], []
-        # one centre for every family: the circle's where it was measured (its uncertainty joins each
-        # family's), so that the criterion compares shapes and not a shape against a shifted centre
-        centre_free = method == "full-frame" or circ is None
         for name in CANDIDATES:
             try:
                 res, fitted, held = fit(cs, name, refine_centre=centre_free)
@@ -518,7 +518,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                          "rim_theta_deg": d.get("rim_theta_deg")})
             fits.append((res, fitted, held, o))
         if cs.n_groups >= 2:
-            heldout(cs, rows, fits, centre_free)
+            heldout(cs, rows, fits)
         pick = choose(rows)
         if pick["chosen"] is None:
             raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
@@ -571,7 +571,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         if res.diagnostics.get("constraints"):
             # the release test of the enforced orthogonal pairs, on the final fit (refitted: the same
             # inputs give the same lens; auto's families are fitted with the centre as select fits it)
-            again = {} if auto is None else {"refine_centre": method == "full-frame" or circ is None}
+            again = {} if auto is None else {"refine_centre": centre_free}
             rel, _, _ = fit(curves, res.diagnostics.get("chosen_solver") or solver, release=True, **again)
             res.diagnostics["release_tests"] = rel.diagnostics.get("release_tests", [])
         if auto is None:
