@@ -50,6 +50,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 
 import numpy as np
 
@@ -63,6 +64,7 @@ from scenes.drjit_ops import drjit_ops, unproject_drjit
 DEFAULT_VARIANT = "llvm_ad_rgb"
 
 _registered = False
+_IMPORT = threading.Lock()
 
 
 def variant_name() -> str:
@@ -95,6 +97,20 @@ def register(variant: str | None = None):
     if not _registered:
         _define_plugins(mi)
         _registered = True
+    return mi
+
+
+def mitsuba_for_files():
+    """The ``mitsuba`` module for file I/O only (``mi.Bitmap`` reads and writes EXR with no variant set and
+    no kernel run), imported behind the same LLVM set-up as :func:`register`: Dr.Jit reads
+    ``DRJIT_LIBLLVM_PATH`` once, at its first import, and a later render in this process needs it."""
+    with _IMPORT:       # threads reading EXR files at once must not see a half-imported module
+        try:
+            llvm.configure()
+        except llvm.LLVMNotFoundError:
+            pass        # reading a file needs no LLVM; a render would say so itself
+        import mitsuba as mi
+
     return mi
 
 

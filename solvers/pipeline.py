@@ -27,6 +27,7 @@ import numpy as np
 
 from core import lens as _lens
 from core.errors import UsageError
+from scenes import imageio
 from solvers import extract, registry
 from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
@@ -115,14 +116,9 @@ class Calibration:
 
 
 def read_image(path):
-    """The image as an array (any depth, BGR); UsageError when it cannot be read."""
-    if not os.path.isfile(path):
-        raise UsageError(f"cannot read image {path}: no such file")
-    if path.lower().endswith(".exr"):
-        os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        raise UsageError(f"cannot read image {path}: not an image OpenCV can decode")
+    """The image as an array (any depth, BGR; alpha dropped, floats clipped to [0, 1]); UsageError
+    when it cannot be read (:func:`scenes.imageio.read_image`: missing, not an image, truncated)."""
+    img = imageio.read_image(path)
     if img.ndim == 3 and img.shape[2] == 4:
         img = img[..., :3]
     if img.dtype.kind == "f":

@@ -137,7 +137,7 @@ def test_truncated_video_one_line_exit_2_output_valid(clip, capsys):
 @pytest.mark.parametrize("argv,needle", [
     (["--out", "{d}/o.png"], "one image"),
     (["--out", "{d}/o.xyz"], "numbered images"),
-    (["--out", "{d}/nodir/o.mkv"], "does not exist"),
+    (["--out", "{d}/in.avi/o.mkv"], "is not a folder"),
     (["--size", "100000", "--out", "{d}/o.mkv"], "32767"),
     (["--view", "cubemap", "--out", "{d}/o.mkv"], "one --face"),
     (["--frames", "20:30", "--out", "{d}/o.mkv"], "no frames"),

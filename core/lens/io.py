@@ -48,14 +48,33 @@ def load(path) -> LensModel:
             d = json.load(fh)
     except json.JSONDecodeError as e:
         raise LensSpecError(f"{path}: not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise LensSpecError(f"{path}: cannot read: {e}") from None
+    except UnicodeDecodeError:
+        raise LensSpecError(f"{path}: not a lens file (binary data{_what_binary(path)}); lens files are "
+                            "project JSON, OCamCalib/COLMAP .txt, Kalibr/OpenCV .yml/.yaml/.xml") from None
+    except OSError as e:
+        raise LensSpecError(f"{path}: cannot read: {e.strerror or e}") from None
     if isinstance(d, dict) and "model" not in d and ("K" in d or "camera_matrix" in d):
         return formats.read(path)
     try:
         return from_dict(d)
     except LensSpecError as e:
         raise LensSpecError(f"{path}: {e}") from None
+
+
+#: the first bytes of the image files a lens file is most often confused with
+_IMAGE_MAGIC = {b"\x89PNG": "PNG", b"\xff\xd8\xff": "JPEG", b"II*\x00": "TIFF", b"MM\x00*": "TIFF",
+                b"v/1\x01": "OpenEXR", b"BM": "BMP", b"RIFF": "WebP"}
+
+
+def _what_binary(path) -> str:
+    """``': a PNG image'`` where the file starts as an image does, else ``''``."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4)
+    except OSError:
+        return ""
+    kind = next((k for m, k in _IMAGE_MAGIC.items() if head.startswith(m)), None)
+    return f": a {kind} image" if kind else ""
 
 
 def save(model: LensModel, path) -> None:

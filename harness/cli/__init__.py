@@ -31,6 +31,18 @@ COMMAND_MODULES = {"lens": "harness.cli.lens", "render": "harness.cli.render",
                    "run": "harness.cli.run", "report": "harness.cli.run", "check": "harness.cli.run"}
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``(default: X)`` after an option's help only where it says something: not for a default of
+    None or False, nor where the help already gives its default in its own words."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default is None or action.default is False or action.default == argparse.SUPPRESS \
+                or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage too; keep it short)
         self.exit(2, f"error: {self.prog}: {message}\n")

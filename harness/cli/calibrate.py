@@ -34,10 +34,11 @@ from core import lens as L
 from core.errors import UsageError
 from correction import correct
 from harness.cli import lens as lens_cli
+from scenes import imageio
 from solvers import pipeline
 from solvers.curves import CurveSet
 from solvers.extract import draw_curves
-from solvers.oracle import from_truth
+from solvers.oracle import from_truth, load_truth
 from solvers.pipeline import COMMAND_DEFAULTS as D
 from solvers.pipeline import COMMAND_SOLVER, read_image
 
@@ -65,9 +66,9 @@ def register(sub):
                                    "curves.json, diagnostics.json and corrected images.",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("image", nargs="+",
-                   help="fisheye image (PNG 8/16-bit, JPEG, EXR, ...), rendered or real; several photos of one "
+                   help=f"fisheye image ({imageio.FORMATS_TEXT}), rendered or real; several photos of one "
                         "camera give one lens fitted to all of them")
-    p.add_argument("--out", required=True, help="output folder (created)")
+    p.add_argument("--out", required=True, help="output folder (created; checked before any work)")
     p.add_argument("--solver", default=COMMAND_SOLVER,
                    help=f"solver name (default {COMMAND_SOLVER}: every lens family of solvers.selection fitted "
                         "with the structure constraints and the one the data choose, by an information "
@@ -139,6 +140,22 @@ def write_corrected(img, lens_model, out):
     return written
 
 
+def truth_curves(path):
+    """The curves of a render's ``truth.json`` (``--lines``), refusing in one line a file that is not one
+    (a lens file, another JSON)."""
+    t = load_truth(path)
+    where = os.path.join(path, "truth.json") if os.path.isdir(path) else path
+    if not isinstance(t, dict) or not isinstance(t.get("lines"), list):
+        what = ("a lens file" if isinstance(t, dict) and "model" in t else
+                "a curves file (curves.json)" if isinstance(t, dict) and "curves" in t else "not a render's truth")
+        raise UsageError(f"--lines {where}: {what}, not a render's truth.json (no 'lines' list); "
+                         "give 'auto' or the truth.json that python -m harness render wrote beside the image")
+    try:
+        return from_truth(t)
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        raise UsageError(f"--lines {where}: a damaged truth.json ({type(e).__name__}: {e})") from None
+
+
 def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
               refine=False, correct=True, seed=0) -> dict:
@@ -148,16 +165,18 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     (one lens; ``lines.png`` shows the first, ``lines_<k>.png`` the others).
     Returns the diagnostics dict (also written to ``out``)."""
     paths = [image_paths] if isinstance(image_paths, (str, os.PathLike)) else list(image_paths)
+    imageio.make_folder(out, "--out", create=False)   # before the work: a file in the way, no permission
+    curves = None
+    if lines != "auto" and len(paths) > 1:
+        raise UsageError("--lines (a render's truth) is for one image")
+    if lines != "auto":
+        curves = truth_curves(lines)
     t0 = time.perf_counter()
     imgs = [read_image(p) for p in paths]
     img = imgs[0]
     h, w = img.shape[:2]
     read_s = time.perf_counter() - t0
-    curves = None
-    if lines != "auto" and len(imgs) > 1:
-        raise UsageError("--lines (a render's truth) is for one image")
-    if lines != "auto":
-        curves = from_truth(lines)
+    if curves is not None:
         if tuple(curves.image_size) != (w, h):
             raise UsageError(f"--lines {lines} is for a {curves.image_size[0]}x{curves.image_size[1]} image, "
                              f"the image is {w}x{h}")
@@ -167,8 +186,8 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
                              max_points_per_curve=max_points_per_curve, refine=refine, seed=seed)
     t = {"read_s": read_s, **cal.timings}
     curves, circ = cal.curves, cal.circle
+    imageio.make_folder(out, "--out")
 
-    os.makedirs(out, exist_ok=True)
     L.save(cal.lens, os.path.join(out, "model.json"))
     if len(imgs) == 1:
         cv2.imwrite(os.path.join(out, "lines.png"), draw_curves(img, curves))

@@ -6,8 +6,12 @@ once; it is written as a video (``cv2.VideoWriter``, the codec from the
 extension: :data:`VIDEO_CODECS`, the input's frame rate kept) or as numbered
 images (``--out`` with a printf field such as ``frames/out_%05d.png``, or a
 folder), frame numbers those of the input.  A frame that cannot be read
-ends the run with one line and exit code 2, after the output has been
-closed, so what was written stays valid (a video plays up to that frame).
+(:func:`scenes.imageio.read_image`: a truncated JPEG or PNG included) ends
+the run with one line and exit code 2, after the output has been closed, so
+what was written stays valid (a video plays up to that frame, numbered
+images are renamed into place whole).  Every output is checked, and its
+folder made, before any work; data a format cannot hold (16-bit or float
+frames into a video) is converted, said once in a ``note:`` line.
 """
 from __future__ import annotations
 
@@ -27,12 +31,13 @@ from core.lens import load
 from core.views import CUBE_FACES
 from correction import METHODS, VIEW_KINDS, centre_magnification, correct, make_view, view_at_scale
 from correction.methods import check_output, prepare_image
+from harness.cli import HelpFormatter
+from scenes import imageio
 
 #: output extensions written as video, and their codec (FourCC); all in opencv-python's FFmpeg
 VIDEO_CODECS = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG", ".mkv": "FFV1"}
-#: extensions read as still images (one image, or the members of a folder / glob)
-IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".jpe", ".tif", ".tiff", ".bmp", ".dib", ".webp", ".exr", ".hdr", ".pic",
-              ".pbm", ".pgm", ".ppm", ".pxm", ".pnm", ".pfm", ".sr", ".ras", ".jp2"}
+#: extensions read as still images (one image, or the members of a folder / glob): scenes.imageio's
+IMAGE_EXTS = set(imageio.READ_EXTS)
 #: the method recommended for shrinking outputs (see README: measured against bilinear and mipmap)
 RECOMMENDED = "prefilter"
 _FRAME_FIELD = re.compile(r"%0?\d*d")
@@ -96,7 +101,7 @@ def register(sub):
                     "mean of the two directions; see correction.magnification); --size sets the size "
                     f"directly. --interp {RECOMMENDED} is recommended when the output shrinks the image "
                     "(antialiased at about bilinear's cost, bilinear itself where the output magnifies).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("image", metavar="INPUT", help="fisheye image, video, folder of images or glob")
     p.add_argument("--model", required=True, help="lens model file")
     p.add_argument("--view", default="perspective", choices=VIEW_KINDS, help="output view")
@@ -158,13 +163,22 @@ def _face_path(out, face):
     return f"{root}_{face}{ext}"
 
 
-def _write(path, img):
-    try:
-        ok = cv2.imwrite(path, img)
-    except cv2.error as e:
-        raise UsageError(f"cannot write {path}: {str(e).strip().splitlines()[-1]}") from None
-    if not ok:
-        raise UsageError(f"cannot write {path} (unknown extension, unwritable folder or unsupported dtype)")
+class _Notes:
+    """Conversion notes (``imageio.write_image``'s), each said once on stderr."""
+
+    def __init__(self):
+        self.said = set()
+
+    def __call__(self, note, where):
+        if note and note not in self.said:
+            self.said.add(note)
+            print(f"note: {where}: {note}", file=sys.stderr)
+
+
+def _write(path, img, notes=None):
+    note = imageio.write_image(path, img)
+    if notes is not None:
+        notes(note, f"--out {_ext(path)}")
 
 
 def _ext(path):
@@ -172,8 +186,9 @@ def _ext(path):
 
 
 def _natural(path):
-    """Sort key: digit runs compare as numbers (frame2 before frame10)."""
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", os.path.basename(path))]
+    """Sort key over the whole path: digit runs compare as numbers (frame2 before frame10, and a render
+    sequence's ``fisheye/0002/image.png`` before ``fisheye/0010/image.png``)."""
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", os.path.normpath(path))]
 
 
 def classify_input(path):
@@ -239,23 +254,49 @@ def run(args):
         return _run_sequence(args, lens, kw, kind, source)
     if args.frames is not None or args.every != 1:
         raise UsageError("--frames / --every need a video, a folder or a glob of images as INPUT")
-    img = cv2.imread(source, cv2.IMREAD_UNCHANGED)
-    if img is None:
-        raise UsageError(f"cannot read image {source}")
     faces = [None]
     if args.view == "cubemap":
         faces = list(CUBE_FACES) if args.face == "all" else [args.face]
-    for face in faces:
-        view = _view_of(args, lens, kw, face)
+    several = len(faces) > 1
+    paths = [(_face_path(args.out, f) if several else args.out,
+              (_face_path(args.mask, f) if several else args.mask) if args.mask else None) for f in faces]
+    outputs = [(p, "--out") for p, _ in paths] + [(m, "--mask") for _, m in paths if m]
+    for path, what in outputs:          # every output refused before any work (extension, folder)
+        imageio.check_writable(path, what, create=False)
+    views = _face_views(args, lens, kw, faces) if several and args.size is None else \
+        [_view_of(args, lens, kw, f) for f in faces]
+    img = imageio.read_image(source)
+    for path, what in outputs:          # then their folders made, once the input is known good
+        imageio.check_writable(path, what)
+    notes = _Notes()
+    for face, view, (path, mask) in zip(faces, views, paths):
         out, valid = _correct(img, lens, view, args)
-        path = _face_path(args.out, face) if face and len(faces) > 1 else args.out
-        _write(path, out)
-        if args.mask:
-            _write(_face_path(args.mask, face) if face and len(faces) > 1 else args.mask,
-                   np.where(valid, 255, 0).astype(np.uint8))
+        _write(path, out, notes)
+        if mask:
+            _write(mask, np.where(valid, 255, 0).astype(np.uint8))
         print(f"wrote {path}: {view.width}x{view.height} {args.view}{' ' + face if face else ''}, "
               f"{_scale_text(lens, view)}, {args.interp}, {100 * valid.mean():.1f} % seen")
     return 0
+
+
+def _face_views(args, lens, kw, faces):
+    """The cube's faces at one size: the largest that ``--scale`` gives at the centre of a face the lens
+    sees (a face whose centre it does not see has no scale of its own), said in one line; refused before
+    anything is written when the lens sees no face's centre."""
+    scale = args.scale if args.scale is not None else 1.0
+    sizes = {}
+    for f in faces:
+        try:
+            centre_magnification(lens, make_view("cubemap", 1000, face=f, **kw))
+        except UsageError:
+            continue
+        sizes[f] = view_at_scale(lens, "cubemap", scale, face=f, **kw).width
+    if not sizes:
+        raise UsageError("cubemap: the lens sees the centre of no cube face, so no face has a scale; give --size N")
+    n = max(sizes.values())
+    print(f"cube faces {n}x{n}: the largest size at scale {scale:g} among the faces whose centre the lens sees "
+          f"({', '.join(f'{f} {w}' for f, w in sizes.items())}); --size N sets it")
+    return [make_view("cubemap", n, face=f, **kw) for f in faces]
 
 
 # -- sequences ------------------------------------------------------------------
@@ -288,9 +329,10 @@ class _Frames:
         if self.kind != "video":
             stop = self.listed if self.stop is None else min(self.stop, self.listed)
             for i in range(self.start, stop, self.every):
-                img = cv2.imread(self.source[i], cv2.IMREAD_UNCHANGED)
-                if img is None:
-                    raise UsageError(f"cannot read image {self.source[i]} (frame {i})")
+                try:
+                    img = imageio.read_image(self.source[i])
+                except UsageError as e:
+                    raise UsageError(f"frame {i}: {e}") from None
                 yield i, img
             return
         i = 0
@@ -320,32 +362,31 @@ class _Sink:
 
     def __init__(self, out, fps, fill=0.0):
         self.out, self.fps, self.fill, self.writer, self.n, self.pad = out, fps, fill, None, 0, (0, 0)
+        self.notes = _Notes()
         ext = _ext(out)
         if ext in VIDEO_CODECS:
             self.kind = "video"
-            folder = os.path.dirname(out) or "."
+            imageio.make_folder(os.path.dirname(out) or ".", "--out", out)
         elif _FRAME_FIELD.search(out):
             self.kind = "images"
             self.pattern = out
-            folder = os.path.dirname(out) or "."
+            imageio.check_writable(out)             # the extension, and the folder (made if need be)
         elif os.path.isdir(out) or out.endswith(os.sep) or not ext:     # a folder (made if need be)
             self.kind = "images"
-            os.makedirs(out, exist_ok=True)
+            imageio.make_folder(out, "--out")
             self.pattern = os.path.join(out, "frame_%06d.png")
-            folder = out
         else:
-            raise UsageError(f"--out {out}: a sequence is written as a video ({', '.join(VIDEO_CODECS)}) or as "
-                             "numbered images (a printf field such as out_%05d.png, or a folder)")
-        if not os.path.isdir(folder):
-            raise UsageError(f"--out {out}: folder {folder} does not exist")
+            raise UsageError(f"--out {out}: a sequence is written as a video ({' '.join(VIDEO_CODECS)}) or as "
+                             f"numbered images (a printf field such as out_%05d.png, or a folder; image extensions: "
+                             f"{imageio.extensions_text()})")
 
     def open(self, size, frame):
         """Open the video for frames like ``frame`` at ``size`` (w, h) (before the map is built)."""
         if self.kind != "video":
             return
-        if frame.dtype != np.uint8:
-            raise UsageError(f"video output needs 8-bit frames, got {frame.dtype}; write numbered images "
-                             "(e.g. out_%05d.png) for this input")
+        if frame.dtype != np.uint8:    # said once; numbered images (out_%05d.png) keep 16 bits
+            print(f"note: --out {_ext(self.out)}: {frame.dtype.name} frames written as 8-bit video (the codecs take "
+                  "8 bits; numbered .png images keep 16, .tif and .exr float)", file=sys.stderr)
         codec = VIDEO_CODECS[_ext(self.out)]
         w, h = size
         self.pad = (w % 2, h % 2)        # the codecs keep even sides only: pad with the fill, drop nothing
@@ -357,8 +398,9 @@ class _Sink:
 
     def write(self, index, img):
         if self.kind == "images":
-            _write(self.pattern % index, img)
+            _write(self.pattern % index, img, self.notes)
         else:
+            img = imageio.to_depth(img, ("uint8",))[0]
             if img.ndim == 3 and img.shape[2] == 4:
                 img = cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
             if any(self.pad):
@@ -386,6 +428,8 @@ def _run_sequence(args, lens, kw, kind, source):
         raise UsageError(f"--out {args.out} is one image; a sequence needs a video or numbered images "
                          "(e.g. out_%05d.png)")
     view = _view_of(args, lens, kw, args.face if args.view == "cubemap" else None)
+    if args.mask:
+        imageio.check_writable(args.mask, "--mask")
     frames = _Frames(kind, source, args.frames, args.every)
     t0 = time.perf_counter()
     sink = bar = valid = None

@@ -46,6 +46,7 @@ from metrics import accuracy
 from metrics.registry import RECORDED
 from scenes import effects as _effects
 from scenes import plugin
+from scenes.imageio import read_image
 from scenes.render import render_fisheye, render_sequence, render_view
 from solvers import circle, oracle, pipeline
 from solvers.circle import to_grey
@@ -149,11 +150,8 @@ def render(cfg):
 
 
 def load_image(path):
-    import cv2
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if img is None:
-        raise RuntimeError(f"cannot read {path}")
-    img = img.astype(np.float32) / (65535.0 if img.dtype == np.uint16 else 255.0)
+    img = read_image(path)
+    img = img.astype(np.float32) / (np.float32(np.iinfo(img.dtype).max) if img.dtype.kind in "ui" else 1)
     if img.ndim == 3:
         img = img[..., ::-1].copy()  # BGR -> RGB
     return img
