@@ -15,7 +15,8 @@ Order of application (the order light meets them;
    point (:func:`chromatic_aberration`);
 2. vignetting (``render_settings(vignetting=a)``, of old);
 3. ``housing`` — what lies outside the image circle: ``black`` (of old),
-   ``grey`` (a lit grey barrel: a smooth azimuthal and radial gradient) or
+   ``grey`` (a lit grey barrel: a smooth azimuthal and radial gradient),
+   ``bright`` (the same barrel at ``BRIGHT_HOUSING_LEVEL``) or
    ``textured`` (the grey barrel times seeded value noise and knurled rings);
    ``rim_width`` (px) the smoothstep over which the image falls off into
    the housing, centred on the image circle's radius; ``reflection`` the peak
@@ -32,6 +33,8 @@ Order of application (the order light meets them;
 
 ``sensor_format`` is realised by the lens, not by the pixels
 (:func:`format_lens`): ``circular`` the presets' circle (R = 0.96 min(W, H) / 2),
+``tight`` R = 0.985 min(W, H) / 2 (the circle all but touching the four edges), ``overfill``
+R = 1.04 min(W, H) / 2 (the circle crosses all four edges, the corners stay dark),
 ``cropped`` R = 0.6 H (748 x 480 -> R = 288, the urban photos' 290; the
 circle is clipped top and bottom), ``fullframe`` R = 1.02 hypot(W, H) / 2 (the
 frame's diagonal inside the circle).  A single size N means the format's
@@ -47,8 +50,8 @@ from core import lens as L
 from core.errors import UsageError
 from core.lens.base import fill_radius
 
-HOUSINGS = ("black", "grey", "textured")
-SENSOR_FORMATS = ("circular", "cropped", "fullframe")
+HOUSINGS = ("black", "grey", "bright", "textured")
+SENSOR_FORMATS = ("circular", "tight", "overfill", "cropped", "fullframe")
 #: every effect's default (off); :func:`effect_settings` keeps only the entries that differ
 DEFAULTS = {"housing": "black", "rim_width": 0.0, "reflection": 0.0, "sensor_format": "circular",
             "blur": None, "chromatic": 0.0, "exposure": 1.0, "shot_noise": False, "full_well": 1000.0,
@@ -56,11 +59,17 @@ DEFAULTS = {"housing": "black", "rim_width": 0.0, "reflection": 0.0, "sensor_for
 KEYS = tuple(DEFAULTS)
 #: the grey barrel's mean level (linear radiance) next to the image circle
 HOUSING_LEVEL = 0.3
+#: the bright housing's (a white or lit barrel, brighter than most of the scene)
+BRIGHT_HOUSING_LEVEL = 0.75
+#: tight: the circle 1.5 % of the half side inside each frame edge; overfill: 4 % beyond each
+TIGHT_R_PER_HALF_SIDE = 0.985
+OVERFILL_R_PER_HALF_SIDE = 1.04
 CROPPED_R_PER_HEIGHT = 0.6
 CROPPED_ASPECT = (748, 480)
 FULLFRAME_R_PER_HALF_DIAGONAL = 1.02
 FULLFRAME_ASPECT = (3, 2)
-FORMAT_RULES = {"circular": "R = 0.96 min(W, H) / 2 (the presets')", "cropped": "R = 0.6 H",
+FORMAT_RULES = {"circular": "R = 0.96 min(W, H) / 2 (the presets')", "tight": "R = 0.985 min(W, H) / 2",
+                "overfill": "R = 1.04 min(W, H) / 2", "cropped": "R = 0.6 H",
                 "fullframe": "R = 1.02 hypot(W, H) / 2"}
 #: seed offsets of the effects' random streams (the old Gaussian noise uses seed + 7919)
 HOUSING_SEED, NOISE_SEED = 7927, 7933
@@ -161,6 +170,10 @@ def format_radius(image_size, sensor_format) -> float:
     w, h = image_size
     if sensor_format == "cropped":
         return CROPPED_R_PER_HEIGHT * h
+    if sensor_format == "tight":
+        return TIGHT_R_PER_HALF_SIDE * min(w, h) / 2.0
+    if sensor_format == "overfill":
+        return OVERFILL_R_PER_HALF_SIDE * min(w, h) / 2.0
     if sensor_format == "fullframe":
         return FULLFRAME_R_PER_HALF_DIAGONAL * math.hypot(w, h) / 2.0
     if sensor_format == "circular":
@@ -277,7 +290,9 @@ def value_noise(shape, cell_px, rng, octaves=4):
 
 
 def housing_image(shape, centre, R, kind, seed):
-    """The housing's radiance ``(H, W)``: 0 (black), a lit grey barrel (grey), or grey x texture (textured).
+    """The housing's radiance ``(H, W)``: 0 (black), a lit grey barrel (grey), the same barrel at
+    ``BRIGHT_HOUSING_LEVEL`` (bright: brighter than most of the scene next to the rim), or grey x
+    texture (textured).
 
     grey: ``HOUSING_LEVEL (1 + 0.4 cos(phi - phi0)) exp(-(r - R) / R)``, ``phi0`` seeded;
     textured: that times ``1 + 0.35 n + 0.15 cos(2 pi (r - R) / p)`` with ``n`` seeded value
@@ -289,7 +304,8 @@ def housing_image(shape, centre, R, kind, seed):
     rng = np.random.default_rng(seed + HOUSING_SEED)
     phi0 = rng.uniform(0.0, 2 * np.pi)
     r, phi = radius_azimuth(shape, centre)
-    out = HOUSING_LEVEL * (1.0 + 0.4 * np.cos(phi - phi0)) * np.exp(-np.maximum(r - R, 0.0) / R)
+    level = BRIGHT_HOUSING_LEVEL if kind == "bright" else HOUSING_LEVEL
+    out = level * (1.0 + 0.4 * np.cos(phi - phi0)) * np.exp(-np.maximum(r - R, 0.0) / R)
     if kind == "textured":
         n = value_noise(shape, R / 6.0, rng)
         rings = np.cos(2 * np.pi * (r - R) / max(3.0, R / 25.0))
@@ -406,7 +422,7 @@ def describe(effects, lens, settings) -> dict:
          "png_bits": 8 if (e["bits"] == 8 or e["jpeg"] is not None) else 16,
          "seeds": {"housing": settings["seed"] + HOUSING_SEED, "sensor_noise": settings["seed"] + NOISE_SEED}}
     if e["housing"] != "black":
-        d["housing_level"] = HOUSING_LEVEL
+        d["housing_level"] = BRIGHT_HOUSING_LEVEL if e["housing"] == "bright" else HOUSING_LEVEL
     if e["blur"] is not None:
         d["blur_sigma_px"] = {"centre": e["blur"][0], "rim": e["blur"][1], "law": "linear in theta / theta_max"}
     if e["chromatic"]:

@@ -479,7 +479,11 @@ def _last_true(mask, upto=None):
     return np.where(mask, col, -1).max(axis=1)
 
 
-def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=0.04, foot=0.12, window_px=20.0):
+#: where a rim ramp "is": this fraction of the way from the outside level to the inside extreme
+FOOT = 0.12
+
+
+def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=0.04, foot=None, window_px=20.0):
     """The outermost radial edge of either sign along every ray from ``centre``.
 
     An edge is a run of samples whose slope exceeds ``k_noise`` times the
@@ -497,6 +501,7 @@ def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=
     ramp width (px), ``peaks`` (n_dir, n_r) bool (every significant slope
     maximum along each ray), ``inside``, ``values``, ``min_contrast``, ``centre``.
     """
+    foot = FOOT if foot is None else foot
     phi, r, v, d, inside = radial_profiles(grey, centre, sigma=sigma, step=step)
     n_r = len(r)
     lo, hi = np.percentile(v[inside], [1, 99]) if inside.any() else (0.0, 1.0)
@@ -511,6 +516,9 @@ def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=
     peaks = edge.copy()
     peaks[:, 1:-1] &= (a[:, 1:-1] >= a[:, :-2]) & (a[:, 1:-1] >= a[:, 2:])
     peaks[:, [0, -1]] = False
+    # content: an edge with twice the step of the weakest edge counted (a lit barrel's smooth fall-off
+    # next to the rim makes slope maxima with just above one)
+    content = peaks & (contrast > 2.0 * min_step * max(hi - lo, 1e-6))
     rows = np.arange(len(phi))
     i = _last_true(edge)
     has = i >= 0
@@ -523,21 +531,34 @@ def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=
     col = np.arange(n_r)[None, :]
     win = (col >= (j - int(round(window_px / step)))[:, None]) & (col <= ii[:, None])
     ext = np.where(sgn < 0, np.where(win, v, -np.inf).max(1), np.where(win, v, np.inf).min(1))
-    level = out_v + foot * (ext - out_v)
-    inner = (sgn * 0 + np.sign(ext - level))[:, None] * (v - level[:, None]) > 0
+    radius, ok = _ramp_crossing(r, v, out_v + foot * (ext - out_v), ext, j, ii, has, step)
+    width = np.where(ok, (ii - j + 1) * step, np.nan)
+    run = (col >= j[:, None]) & (col <= ii[:, None])
+    peak_radius = np.where(ok, r[np.argmax(np.where(run, a, -1.0), axis=1)], np.nan)
+    return {"phi": phi, "r": r, "radius": radius, "peak_radius": peak_radius, "width": width, "peaks": peaks, "content": content,
+            "inside": inside,
+            "values": v, "min_contrast": min_step * max(hi - lo, 1e-6), "centre": tuple(map(float, centre))}
+
+
+def _normal_quantile(p):
+    """The standard normal distribution's ``p`` quantile."""
+    from scipy.special import ndtri
+    return float(ndtri(p))
+
+
+def _ramp_crossing(r, v, level, inner_v, j, ii, has, step):
+    """Radius where each profile's ramp (samples ``j .. ii``) last crosses ``level`` going outwards
+    from the ``inner_v`` side, linearly interpolated; ``(radius, ok)``, NaN where it does not cross."""
+    rows = np.arange(len(v))
+    col = np.arange(v.shape[1])[None, :]
+    inner = np.sign(inner_v - level)[:, None] * (v - level[:, None]) > 0
     q = _last_true(inner & (col >= j[:, None]) & (col < ii[:, None]))
     ok = has & (q >= 0)
     qq = np.where(ok, q, 0)
     e0 = v[rows, qq] - level
-    e1 = v[rows, np.minimum(qq + 1, n_r - 1)] - level
+    e1 = v[rows, np.minimum(qq + 1, v.shape[1] - 1)] - level
     frac = np.where(np.abs(e0 - e1) > 1e-12, e0 / np.where(np.abs(e0 - e1) > 1e-12, e0 - e1, 1.0), 0.5)
-    radius = np.where(ok, r[qq] + step * np.clip(frac, 0.0, 1.0), np.nan)
-    width = np.where(ok, (ii - j + 1) * step, np.nan)
-    run = (col >= j[:, None]) & (col <= ii[:, None])
-    peak_radius = np.where(ok, r[np.argmax(np.where(run, a, -1.0), axis=1)], np.nan)
-    return {"phi": phi, "r": r, "radius": radius, "peak_radius": peak_radius, "width": width, "peaks": peaks,
-            "inside": inside,
-            "values": v, "min_contrast": min_step * max(hi - lo, 1e-6), "centre": tuple(map(float, centre))}
+    return np.where(ok, r[qq] + step * np.clip(frac, 0.0, 1.0), np.nan), ok
 
 
 def _ray_circle(centre, phi, c, R):
@@ -559,7 +580,7 @@ def _circle_evidence(E, c, R, size, tol):
     in_frame = hit & (X >= m) & (Y >= m) & (X <= w - 1 - m) & (Y <= h - 1 - m)
     near_peak = (E["peaks"] & (np.abs(r[None, :] - t[:, None]) < tol)).any(1)
     on = in_frame & (near_peak | (np.abs(E["radius"] - t) < tol))
-    beyond = in_frame & (E["peaks"] & (r[None, :] > t[:, None] + 2 * tol)).any(1)
+    beyond = in_frame & (E["content"] & (r[None, :] > t[:, None] + 2 * tol)).any(1)
     # a direction can show the rim only where the image just inside it differs from the outside
     k_in = np.clip(np.searchsorted(r, t - 3 * tol), 0, len(r) - 1)
     k_out = np.clip(np.searchsorted(r, t + 3 * tol), 0, len(r) - 1)
@@ -662,7 +683,9 @@ def image_circle(image, seed=0, *, iters=2000, tol=None) -> ImageCircle:
     if sel.sum() >= 10:
         cf, Rf, resid, s_c, s_r = _fit_points(P[sel])
         if method == "profile":
-            c, R = cf, Rf
+            # the profiles' smoothing moves a step's foot outwards by z sigma (z the normal quantile of
+            # 1 - FOOT): the rim's own foot lies that much further in
+            c, R = cf, Rf - _normal_quantile(1.0 - FOOT) * sigma
         # where a soft rim "is" depends on the convention (its foot or its steepest point): the two
         # circles' difference is a systematic error of either, added to the statistical one
         rp = E["peak_radius"][sel]

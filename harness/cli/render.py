@@ -57,12 +57,15 @@ def register(sub):
     p.add_argument("--vignetting", type=float, default=0.0, help="a in 1 - a (theta/theta_max)^2")
     g = p.add_argument_group("lens and sensor effects (fisheye only; off by default)")
     g.add_argument("--housing", default=None, help="outside the image circle: black (default), grey "
-                   "(a lit grey barrel), textured (grey with seeded noise and knurled rings)")
+                   "(a lit grey barrel), bright (the barrel brighter than most of the scene), textured (grey with "
+                   "seeded noise and knurled rings)")
     g.add_argument("--rim-width", type=float, default=None, help="soft rim: the image falls off into the "
                    "housing over PX pixels centred on the circle (default 0: the render's own edge)")
     g.add_argument("--reflection", type=float, default=None, help="peak of a bright reflection ring just "
                    "outside the circle (default 0: none)")
-    g.add_argument("--sensor-format", default=None, help="circular (default; R = 0.96 min(W,H)/2), cropped "
+    g.add_argument("--sensor-format", default=None, help="circular (default; R = 0.96 min(W,H)/2), tight "
+                   "(R = 0.985 min(W,H)/2: all but touching the four edges), overfill (R = 1.04 min(W,H)/2: "
+                   "crossing all four edges), cropped "
                    "(R = 0.6 H: clipped top and bottom; --size N means N x round(480N/748)), fullframe "
                    "(R = 1.02 hypot(W,H)/2: no rim in frame; --size N means N x round(2N/3))")
     g.add_argument("--blur", default=None, help="Gaussian PSF sigma PX[,PX_AT_RIM] in pixels, linear in the "
