@@ -122,14 +122,14 @@ def rim_points(grey: np.ndarray, sigma=1.0, min_grad=None):
     if min_grad is None:
         min_grad = 0.25 * float(np.percentile(mag, 99.5))
     h, w = mag.shape
-    ang = np.arctan2(gy, gx)
-    # quantised step along the gradient
-    sx = np.rint(np.cos(ang)).astype(np.int32)
-    sy = np.rint(np.sin(ang)).astype(np.int32)
-    yy, xx = np.mgrid[0:h, 0:w]
-    inner = (xx > 0) & (yy > 0) & (xx < w - 1) & (yy < h - 1) & (mag > min_grad)
-    y0, x0 = yy[inner], xx[inner]
-    dx, dy = sx[inner], sy[inner]
+    inner = mag > min_grad
+    inner[[0, -1], :] = False
+    inner[:, [0, -1]] = False
+    y0, x0 = np.nonzero(inner)
+    # quantised step along the gradient (cos and sin of its angle, rounded)
+    m_sel = mag[y0, x0]
+    dx = np.rint(gx[y0, x0] / m_sel).astype(np.int32)
+    dy = np.rint(gy[y0, x0] / m_sel).astype(np.int32)
     m0 = mag[y0, x0]
     mp = mag[y0 + dy, x0 + dx]
     mn = mag[y0 - dy, x0 - dx]
@@ -570,6 +570,15 @@ def _ray_circle(centre, phi, c, R):
     return -b + np.sqrt(np.maximum(disc, 0.0)), disc > 0
 
 
+def _running_counts(E):
+    """Running counts of ``E``'s peaks and content along each ray, ``(n_dir, n_r + 1)`` each (cached in E)."""
+    if "_counts" not in E:
+        z = np.zeros((len(E["phi"]), 1), np.int32)
+        E["_counts"] = tuple(np.concatenate([z, np.cumsum(E[k], axis=1, dtype=np.int32)], 1)
+                             for k in ("peaks", "content"))
+    return E["_counts"]
+
+
 def _circle_evidence(E, c, R, size, tol):
     """Support and contradiction of circle ``(c, R)`` by the radial edges ``E``."""
     w, h = size
@@ -578,13 +587,16 @@ def _circle_evidence(E, c, R, size, tol):
     X, Y = c0[0] + np.cos(phi) * t, c0[1] + np.sin(phi) * t
     m = 3.0
     in_frame = hit & (X >= m) & (Y >= m) & (X <= w - 1 - m) & (Y <= h - 1 - m)
-    near_peak = (E["peaks"] & (np.abs(r[None, :] - t[:, None]) < tol)).any(1)
+    rows = np.arange(len(phi))
+    # peaks with |r - t| < tol and content with r > t + 2 tol, counted from running sums along each ray
+    cs_p, cs_c = _running_counts(E)
+    lo, hi = np.searchsorted(r, t - tol, side="right"), np.searchsorted(r, t + tol, side="left")
+    near_peak = cs_p[rows, hi] > cs_p[rows, np.minimum(lo, hi)]
     on = in_frame & (near_peak | (np.abs(E["radius"] - t) < tol))
-    beyond = in_frame & (E["content"] & (r[None, :] > t[:, None] + 2 * tol)).any(1)
+    beyond = in_frame & (cs_c[:, -1] > cs_c[rows, np.searchsorted(r, t + 2 * tol, side="right")])
     # a direction can show the rim only where the image just inside it differs from the outside
     k_in = np.clip(np.searchsorted(r, t - 3 * tol), 0, len(r) - 1)
     k_out = np.clip(np.searchsorted(r, t + 3 * tol), 0, len(r) - 1)
-    rows = np.arange(len(phi))
     visible = in_frame & (np.abs(E["values"][rows, k_in] - E["values"][rows, k_out]) > E["min_contrast"])
     visible |= on
     n = max(int(visible.sum()), 1)
