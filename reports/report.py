@@ -25,7 +25,10 @@ import base64
 import csv
 import html
 import json
+import math
 import os
+import secrets
+from collections import Counter
 
 from correction import METHODS
 from metrics.registry import METRICS, TABLES, labels
@@ -148,19 +151,48 @@ def csv_columns(records) -> list[str]:
     return [k for k in seen if k not in METRICS] + [k for k in METRICS if k in seen]
 
 
+def _json_safe(v):
+    """``v`` with NaN as None and +-inf as +-1e308 (the store's convention): strict JSON."""
+    if isinstance(v, float):
+        return None if math.isnan(v) else (v if math.isfinite(v) else (1e308 if v > 0 else -1e308))
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v
+
+
+def _tmp(path):
+    """A temporary name beside ``path`` unique to this writer (two writers never share one)."""
+    return f"{path}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+
+
 def write_results(records, out_dir):
-    """results.json (every record) and results.csv (flat, :func:`csv_columns`) into ``out_dir``."""
+    """results.json (every record, strict JSON: no NaN tokens) and results.csv (flat, :func:`csv_columns`)
+    into ``out_dir``, each written under a unique temporary name and renamed."""
     os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "results.json.tmp"), "w") as fh:
-        json.dump([public(r) for r in records], fh, indent=1, default=str)
-    os.replace(os.path.join(out_dir, "results.json.tmp"), os.path.join(out_dir, "results.json"))
+    path = os.path.join(out_dir, "results.json")
+    tmp = _tmp(path)
+    try:
+        with open(tmp, "w") as fh:
+            json.dump(_json_safe([public(r) for r in records]), fh, indent=1, default=str, allow_nan=False)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     flat = flat_records(records)
     cols = csv_columns(flat)
-    with open(os.path.join(out_dir, "results.csv.tmp"), "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        w.writerows(flat)
-    os.replace(os.path.join(out_dir, "results.csv.tmp"), os.path.join(out_dir, "results.csv"))
+    path = os.path.join(out_dir, "results.csv")
+    tmp = _tmp(path)
+    try:
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=cols)
+            w.writeheader()
+            w.writerows(flat)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
 
 
 def _failures(records):
@@ -172,14 +204,36 @@ def _clip_status(rows, n):
     return [{**r, "status": r["status"] if len(r["status"]) <= n else r["status"][:n - 3] + "..."} for r in rows]
 
 
-def summary_text(records) -> str:
-    """The terminal summary: the main tables, compact."""
+def code_keys(records) -> list[str]:
+    """``["code"]`` when the records come from more than one code version (their tables then keep them
+    apart), else ``[]``."""
+    return ["code"] if len({r.get("code") for r in records}) > 1 else []
+
+
+def code_line(records) -> str:
+    """Which code produced the rows: one version, or each with its count."""
+    codes = Counter(r.get("code") or "unrecorded" for r in records)
+    if len(codes) == 1:
+        return f"Code: every row computed by {next(iter(codes))}."
+    return "Code: rows from several versions (tables keep them apart): " + ", ".join(
+        f"{c} ({n} rows)" for c, n in codes.most_common()) + "."
+
+
+def summary_text(records, compare=None, compare_label=None) -> str:
+    """The terminal summary: the main tables, compact (with the deltas against ``compare``'s records)."""
     parts = []
+    ck = code_keys(records)
     for title, kind, keys, metrics, headers, _ in SECTIONS:
-        rows = section_rows(records, kind, keys, metrics)
+        rows = section_rows(records, kind, ck + keys, metrics)
         if rows:
-            parts.append(f"== {title} ==\n" + tables.text(rows, keys + ["n", "failed"] + metrics,
-                                                           headers))
+            parts.append(f"== {title} ==\n" + tables.text(rows, ck + keys + ["n", "failed"] + metrics,
+                                                           ck + headers))
+        if rows and compare is not None:
+            drows = delta_rows(section_rows(records, kind, keys, metrics),
+                               section_rows(compare, kind, keys, metrics), keys, metrics)
+            if drows:
+                parts.append(f"== {title}: this run − {compare_label or 'the other run'} ==\n" + tables.text(
+                    drows, keys + metrics, keys + [f"Δ {m}" for m in metrics]))
     metrics, cols, heads = real_table()
     rrows = tables.real_rows(records, metrics)
     if rrows:
@@ -194,6 +248,7 @@ def summary_text(records) -> str:
         parts.append(f"== {t['title']} ==\n" + tables.text(t["rows"], t["columns"], t["headers"]))
     fails = _failures(records)
     ok = sum(r.get("status") == "ok" for r in records)
+    parts.append(code_line(records))
     parts.append(f"{ok} ok, {len(fails)} failed, {len(records) - ok - len(fails)} not run")
     for r in fails[:10]:
         parts.append(f"  FAILED {r['kind']} {r['hash']}: {r.get('error')}")
@@ -303,7 +358,9 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
     doc = _Doc(out_dir)
     ok = sum(r.get("status") == "ok" for r in records)
     doc.heading(1, title)
-    doc.para(f"{len(records)} tasks: {ok} ok, {len(_failures(records))} failed.")
+    doc.para(f"{len(records)} tasks: {ok} ok, {len(_failures(records))} failed, "
+             f"{len(records) - ok - len(_failures(records))} not run. {code_line(records)}")
+    ck = code_keys(records)
     heads = summary_tables(records)
     claims = [f for f in figs if f["section"] == "summary"]
     if heads or claims:
@@ -316,12 +373,14 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         if any(r.get("kind") == "correction" for r in records):
             doc.para(FLICKER_NOTE)
     for sec_title, kind, keys, metrics, headers, blurb in SECTIONS:
-        rows = section_rows(records, kind, keys, metrics)
+        rows = section_rows(records, kind, ck + keys, metrics)
         if not rows:
             continue
         doc.open_details(sec_title)
         doc.para(blurb)
-        doc.table(rows, keys + ["n", "failed"] + metrics, headers)
+        doc.table(rows, ck + keys + ["n", "failed"] + metrics, ck + headers)
+        if ck:
+            rows = section_rows(records, kind, keys, metrics)
         if kind == "correction":
             best = tables.best_per_scale(rows, goal=GOAL)
             if best:
@@ -371,7 +430,7 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
     fails = _failures(records)
     if fails:
         doc.open_details("Failures", open_=True)
-        doc.table(fails, ["kind", "hash", "error"], ["kind", "hash", "error"])
+        doc.table(fails, ["kind", "hash", "code", "error"], ["kind", "hash", "code", "error"])
         doc.close_details()
     paths = {"md": os.path.join(out_dir, "report.md"), "html": os.path.join(out_dir, "index.html")}
     _atomic_write(paths["md"], "\n".join(doc.md))
@@ -408,10 +467,14 @@ def _b64(path):
 
 
 def _atomic_write(path, text):
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    tmp = _tmp(path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
 
 
 _HTML_HEAD = """<!doctype html><html><head><meta charset="utf-8"><title>{title}</title>

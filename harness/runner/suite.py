@@ -71,7 +71,11 @@ absolute, and are resolved when the task runs: a photo or calibration that
 is absent then (the GPL-2 sets in ``../shared``) makes its task a recorded
 skip, not a failure.
 Built-in suites live in ``harness/suites/NAME.toml``; any other value is a
-path.  Every name is checked against its registry before anything runs.
+path.  Every name is checked against its registry, and every value against
+its type and range, when the suite is read (one line, exit 2: no value is
+coerced, none fails later per task).  A top-level ``task_timeout``
+(seconds, 0: none) sets the suite's per-task time limit (``run
+--task-timeout`` overrides it).
 """
 from __future__ import annotations
 
@@ -135,11 +139,13 @@ def load_suite(name_or_path: str) -> dict:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as e:
         raise UsageError(f"{path}: TOML error: {e}") from None
+    except UnicodeDecodeError as e:
+        raise UsageError(f"{path}: not a UTF-8 text file (TOML is UTF-8): byte {e.start}") from None
     except OSError as e:
         raise UsageError(f"{path}: cannot read: {e.strerror}") from None
     data.setdefault("name", os.path.splitext(os.path.basename(path))[0])
     data["_path"] = path
-    unknown = set(data) - {"name", "description", "render", "conditions", "_path"} - set(SECTION_KEYS)
+    unknown = set(data) - {"name", "description", "render", "conditions", "task_timeout", "_path"} - set(SECTION_KEYS)
     if unknown:
         raise UsageError(f"{path}: unknown section(s) {', '.join(sorted(unknown))}; "
                          f"valid: render, conditions, {', '.join(SECTION_KEYS)}")
@@ -147,14 +153,73 @@ def load_suite(name_or_path: str) -> dict:
     for k in render:
         if k not in RENDER_KEYS:
             raise UsageError(f"{path}: [render] unknown key {k!r}; valid: {', '.join(RENDER_KEYS)}")
+    if not isinstance(data["name"], str) or not data["name"]:
+        raise UsageError(f"{path}: name must be a non-empty string, got {data['name']!r}")
+    if "task_timeout" in data:
+        _number(path, "suite", "task_timeout", data["task_timeout"], 0.0, 7 * 86400.0)
+    if not isinstance(render, dict):
+        raise UsageError(f"{path}: [render] must be a table")
+    _check_raw_render(path, "render", render)
     for sec, keys in SECTION_KEYS.items():
         allowed = keys if sec in NO_RENDER else keys | set(SECTION_RENDER_KEYS)
+        raw = data.get(sec)
+        if raw is not None and not (isinstance(raw, dict) or (isinstance(raw, list)
+                                                               and all(isinstance(x, dict) for x in raw))):
+            raise UsageError(f"{path}: [{sec}] must be a table (or [[{sec}]] tables)")
         for part in sections(data, sec):
+            if sec not in NO_RENDER:
+                _check_raw_render(path, sec, {k: v for k, v in part.items() if k in ("size", "spp", "seed")},
+                                  lens_fov=part.get("lens_fov"))
             for k in part:
                 if k not in allowed:
                     raise UsageError(f"{path}: [{sec}] unknown key {k!r}; valid: {', '.join(sorted(allowed))}")
     validate(data, path)
     return data
+
+
+#: the largest fisheye image a suite may ask for (px a side)
+MAX_SIZE = 8192
+
+
+def _number(path, sec, key, v, lo, hi, integer=False, lo_open=False):
+    """``v`` if it is a number (an integer when ``integer``; never a bool, a string or a list) in
+    ``[lo, hi]`` (``(lo, hi]`` when ``lo_open``), else a :class:`UsageError` naming it."""
+    kind = "an integer" if integer else "a number"
+    ok_type = (isinstance(v, int) if integer else isinstance(v, (int, float))) and not isinstance(v, bool)
+    if not ok_type or not math.isfinite(v) or (v <= lo if lo_open else v < lo) or v > hi:
+        rng = f"{'(' if lo_open else '['}{_g(lo)}, {_g(hi)}]"
+        raise UsageError(f"{path}: [{sec}] {key} must be in {rng} ({kind}), got {v!r}")
+    return v
+
+
+def _g(x):
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def _numbers(path, sec, key, v, lo, hi, **kw):
+    """Each of a scalar-or-list value checked by :func:`_number`."""
+    for x in _as_list(v):
+        _number(path, sec, key, x, lo, hi, **kw)
+
+
+def _strings(path, sec, key, v):
+    for x in _as_list(v):
+        if not isinstance(x, str):
+            raise UsageError(f"{path}: [{sec}] {key}: each entry must be a name (a string), got {x!r}")
+
+
+def _check_raw_render(path, sec, r, lens_fov=None):
+    """The render settings as written (before any conversion): types and ranges."""
+    if "size" in r:
+        _number(path, sec, "size", r["size"], 16, MAX_SIZE, integer=True)
+    if "spp" in r:
+        _number(path, sec, "spp", r["spp"], 1, 1 << 20, integer=True)
+    if "seed" in r:
+        _number(path, sec, "seed", r["seed"], 0, 2 ** 31 - 1, integer=True)
+    if "fov" in r:
+        _number(path, sec, "fov", r["fov"], 10.0, 360.0)
+    if lens_fov is not None:
+        _number(path, sec, "lens_fov", lens_fov, 10.0, 360.0)
 
 
 def sections(data: dict, sec: str) -> list[dict]:
@@ -255,7 +320,31 @@ def _validate_realistic(path, s, render, reg, conds):
         raise UsageError(f"{path}: [{sec}] max_field_deg must be in (0, 180) deg, got {mf!r}")
 
 
+def _validate_types(path, sec, s):
+    """Every key of a section: its type and range (names are checked against registries after)."""
+    for k in ("scenes", "lenses", "solvers", "methods", "views", "lens_sources", "lines", "poses", "conditions"):
+        if k in s:
+            _strings(path, sec, k, s[k])
+    if sec == "calibration":
+        _numbers(path, sec, "noise_px", s.get("noise_px", 0.0), 0.0, 1e3)
+        _number(path, sec, "outliers", s.get("outliers", 0.0), 0.0, 0.999)
+        _number(path, sec, "holdout", s.get("holdout", 0.2), 0.0, 0.9)
+        _number(path, sec, "seed", s.get("seed", 0), 0, 2 ** 31 - 1, integer=True)
+    elif sec == "correction":
+        _number(path, sec, "fov", s.get("fov", 90.0), 0.0, 360.0, lo_open=True)
+        _numbers(path, sec, "scales", s.get("scales", [1.0]), 0.0, 64.0, lo_open=True)
+        _number(path, sec, "frames", s.get("frames", 0), 0, 10000, integer=True)
+        _number(path, sec, "motion_px", s.get("motion_px", 0.1), 0.0, 1e4, lo_open=True)
+        _number(path, sec, "calib_noise_px", s.get("calib_noise_px", 0.1), 0.0, 1e3)
+    elif sec in ("real", "realistic"):
+        if "max_field_deg" in s:
+            _number(path, sec, "max_field_deg", s["max_field_deg"], 0.0, 179.999, lo_open=True)
+        if "calibration_fov" in s:
+            _number(path, sec, "calibration_fov", s["calibration_fov"], 0.0, 360.0, lo_open=True)
+
+
 def _validate_section(path, sec, s, render, reg, conds=None):
+    _validate_types(path, sec, s)
     if sec == "real":
         _validate_real(path, s, reg)
         return

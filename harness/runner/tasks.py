@@ -1,7 +1,12 @@
 """The three kinds of task, each the pipeline end to end for one configuration.
 
-``run_task(config) -> (metrics, error, seconds)`` never raises: a failing
-task returns its error text and the sweep goes on.
+``run_task(config) -> (metrics, error, seconds)`` never raises (only
+``KeyboardInterrupt`` passes): a failing task, one that raises
+``SystemExit``, and one whose registered metric (:data:`metrics.registry.METRICS`
+with a direction) is NaN return their error text and the sweep goes on.
+``$HARNESS_TASK_MODULES`` (comma-separated module names, each with a
+``KINDS`` dict) adds or replaces task kinds in every process of a run: the
+tests inject crashes, hangs and NaNs this way (``tests/faults.py``).
 
 * ``calibration`` — render (cached) -> curves (oracle truth + noise, or
   automatic extraction) -> solver on the fitted curves -> angular error
@@ -30,9 +35,11 @@ task returns its error text and the sweep goes on.
 """
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import os
+import secrets
 import time
 import traceback
 
@@ -40,10 +47,11 @@ import numpy as np
 
 from core import lens
 from core.errors import USER_ERRORS
+from harness.runner.codeversion import code_version
 from harness.runner.store import config_hash
 from harness.runner.sweep import SweepCase, sweep_step
 from metrics import accuracy
-from metrics.registry import RECORDED
+from metrics.registry import GATED, METRICS, RECORDED
 from scenes import effects as _effects
 from scenes import plugin
 from scenes.render import render_fisheye, render_sequence, render_view
@@ -99,14 +107,45 @@ def _setup():
         dr.set_thread_count(max(2, int(threads)))
 
 
+#: the environment variable naming extra task-kind modules (see the module docstring)
+PLUGINS_ENV = "HARNESS_TASK_MODULES"
+
+
+def kinds() -> dict:
+    """The task kinds: :data:`KINDS` with those of the ``$HARNESS_TASK_MODULES`` modules laid over."""
+    names = [n.strip() for n in os.environ.get(PLUGINS_ENV, "").split(",") if n.strip()]
+    if not names:
+        return KINDS
+    out = dict(KINDS)
+    for n in names:
+        out.update(importlib.import_module(n).KINDS)
+    return out
+
+
+def non_finite(metrics) -> list[str]:
+    """The registered metrics with a direction (:data:`metrics.registry.METRICS`) that are NaN in ``metrics``."""
+    if not isinstance(metrics, dict):
+        return []
+    return [k for k, v in metrics.items()
+            if k in METRICS and METRICS[k].better and isinstance(v, float) and math.isnan(v)]
+
+
 def run_task(config: dict):
     t0 = time.perf_counter()
     try:
         _setup()
-        fn = KINDS[config["kind"]]
-        metrics = fn(config)
+        kind = config["kind"]
+        table = kinds()
+        if kind not in table:
+            raise ValueError(f"unknown task kind {kind!r}; valid: {', '.join(table)}")
+        metrics = table[kind](config)
+        bad = non_finite(metrics)
+        if bad:
+            return None, f"non-finite metric: {', '.join(f'{k} = nan' for k in bad)}", time.perf_counter() - t0
         return metrics, None, time.perf_counter() - t0
-    except Exception as e:  # noqa: BLE001 - recorded with the task
+    except KeyboardInterrupt:
+        raise
+    except BaseException as e:  # noqa: BLE001 - recorded with the task (SystemExit too: it must not end the run)
         tb = traceback.extract_tb(e.__traceback__)
         where = f" [{os.path.basename(tb[-1].filename)}:{tb[-1].lineno}]" if tb else ""
         msg = " ".join(str(e).split())[:500]
@@ -160,20 +199,30 @@ def load_image(path):
 
 
 def _disk_cache(kind, key: dict, ext, produce, read, write):
-    """Memoise ``produce()`` on disk under ``<cache dir>/<kind>/<hash of key><ext>``: ``read(path)`` a stored
-    value, ``write(value, path)`` a new one (to a temporary name, then renamed: a reader never sees half)."""
+    """Memoise ``produce()`` on disk under ``<cache dir>/<kind>/<hash of key and code version><ext>``:
+    ``read(path)`` a stored value, ``write(value, path)`` a new one (to a unique temporary name, then
+    renamed: a reader never sees half).  The code version (:func:`harness.runner.codeversion.code_version`)
+    is part of the key, so a memo of other code is never used; an entry that does not load (truncated,
+    corrupted) is computed again and replaced; ``produce()`` raising stores nothing."""
     root = cache_dir()
     if not root:
         return produce()
     d = os.path.join(root, kind)
     os.makedirs(d, exist_ok=True)
-    p = os.path.join(d, f"{config_hash(key)}{ext}")
+    p = os.path.join(d, f"{config_hash({'key': key, 'code': code_version()})}{ext}")
     if os.path.isfile(p):
-        return read(p)
+        try:
+            return read(p)
+        except Exception:  # noqa: BLE001 - any entry that does not load is made again
+            pass
     val = produce()
-    tmp = f"{p}.{os.getpid()}.tmp{ext}"
-    write(val, tmp)
-    os.replace(tmp, p)
+    tmp = f"{p}.{os.getpid()}.{secrets.token_hex(4)}.tmp{ext}"
+    try:
+        write(val, tmp)
+        os.replace(tmp, p)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     return val
 
 
@@ -363,14 +412,8 @@ def task_correction(cfg):
     if src != "true":
         key = image_key(cfg)
         key.update(solver=src, noise=cfg["calib_noise_px"])
-        def produce():
-            try:
-                return recover(cfg, src, cfg["calib_noise_px"])[0].to_dict()
-            except RuntimeError as e:  # cached too: every task of this source fails fast with the same reason
-                return {"error": str(e)}
-        spec = _json_cache("recovered", key, produce)
-        if "error" in spec:
-            raise RuntimeError(spec["error"])
+        # a failed recovery raises and is not cached: --retry-failed computes it again
+        spec = _json_cache("recovered", key, lambda: recover(cfg, src, cfg["calib_noise_px"])[0].to_dict())
         recovered[src] = lens.from_dict(spec)
     case = SweepCase(name=f"{cfg['scene']}/{cfg['lens']}", lens=truth, image=image, reference=reference,
                      sequence=seq, reference_sequence=ref_seq, recovered=recovered, view_kind=cfg["view"],
@@ -395,7 +438,9 @@ def task_correction(cfg):
                 artifacts.append({"section": "crops", "group": group, "label": label, "path": p,
                                   "title": f"{group}: {label}"})
     fields = ("width", "height", *RECORDED["correction"], "seconds")
-    out = {k: _finite_or_none(rec.get(k)) for k in fields if k in rec}
+    # NaN is "not measured" for the diagnostics, but a failure for a gated metric (run_task says so)
+    out = {k: rec.get(k) if k in GATED["correction"] and _is_nan(rec.get(k)) else _finite_or_none(rec.get(k))
+           for k in fields if k in rec}
     out["artifacts"] = artifacts
     return out
 
@@ -506,6 +551,10 @@ def photo_record(images, solver, published, max_field_deg, base):
             "observability": obs, "timings": dict(cal.timings), "calibrate_s": secs,
             "published_principal_point": list(published.principal_point),
             **score, "recovered_lens": cal.lens.to_dict()}
+
+
+def _is_nan(v):
+    return isinstance(v, float) and math.isnan(v)
 
 
 def _finite_or_none(v):
