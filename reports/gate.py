@@ -141,12 +141,12 @@ def check_baseline(b, suite: str | None = None, where: str = "baseline"):
     """Raise :class:`BaselineError` unless ``b`` is a baseline the gate can trust (of ``suite`` if given)."""
     if not isinstance(b, dict):
         raise BaselineError(f"{where}: not a baseline (a JSON object with suite and metrics)")
-    if suite is not None and b.get("suite") != suite:
-        raise BaselineError(f"{where}: a baseline of suite {b.get('suite')!r}, not of {suite!r}")
     ms = b.get("metrics")
     if not isinstance(ms, list) or not ms:
         raise BaselineError(f"{where}: no tracked metrics (an empty baseline passes everything); "
                             f"make one with --update-baseline")
+    if suite is not None and b.get("suite") != suite:
+        raise BaselineError(f"{where}: a baseline of suite {b.get('suite')!r}, not of {suite!r}")
     for i, m in enumerate(ms):
         at = f"{where}: metric {i + 1}"
         if not isinstance(m, dict) or not isinstance(m.get("key"), dict) or not isinstance(m.get("metric"), str):
