@@ -36,7 +36,8 @@ from metrics.registry import METRICS, tracked
 
 #: the values a gated metric can take, by unit (low, high, low included): anything else is impossible.
 #: An angular error is never exactly 0 with noisy curves; PSNR of [0, 1] images against a render is at
-#: least 0 and never infinite (1e308 is what an infinite PSNR is stored as); SSIM lies in [-1, 1]
+#: least 0 and never infinite (1e308 is what an infinite PSNR is stored as; against the oracle resampler
+#: it is possible: a method equal to the oracle); SSIM lies in [-1, 1]
 VALID = {"arcmin": (0.0, 180.0 * 60.0, False), "px": (0.0, 1e6, True), "dB": (0.0, 200.0, True),
          "ssim": (-1.0, 1.0, True), "ratio": (0.0, 1e6, False)}
 DIRECTIONS = ("lower", "higher")
@@ -51,6 +52,8 @@ def valid_range(metric: str):
     m = METRICS.get(metric)
     if m is None:
         return None
+    if metric == "psnr_oracle":   # a method that equals the oracle resampler scores inf, stored as 1e308
+        return (0.0, 1e308, True)
     if m.unit in VALID:
         return VALID[m.unit]
     if metric.startswith("ssim"):

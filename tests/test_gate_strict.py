@@ -120,6 +120,12 @@ def test_an_impossible_improvement_fails(rec, metric):
     assert rows[metric] == "impossible"
 
 
+def test_a_method_equal_to_the_oracle_is_possible():
+    b = gate.make_baseline([_cor()], "ci")
+    rows = {r["metric"]: r["status"] for r in gate.compare([_cor(psnr_oracle=1e308)], b)}
+    assert rows["psnr_oracle"] == "improved"
+
+
 def test_check_with_an_empty_baseline_is_one_line_before_running(tmp_path):
     p = tmp_path / "b.json"
     p.write_text("{}")
