@@ -77,6 +77,11 @@ def test_check_replaces_only_what_a_check_wrote(tmp_path):
     r = harness(["check", "--suite", str(suite), "--out", str(out), "--baseline", base, "--no-progress"], tmp_path)
     assert r.returncode == 0 and "8/8 tracked metrics within tolerance" in r.stdout, r.stdout + r.stderr
     assert (out / "notes.txt").read_text() == "mine" and (out / "render-cache" / "r.exr").is_file()
+    # a check folder of an older version (no marker, nothing but what a check writes) is taken
+    os.remove(out / ".harness-check")
+    os.remove(out / "notes.txt")
+    r = harness(["check", "--suite", str(suite), "--out", str(out), "--baseline", base, "--no-progress"], tmp_path)
+    assert r.returncode == 0 and (out / ".harness-check").is_file(), r.stderr[-2000:]
 
 
 # -- item 7: baselines that must not pass ------------------------------------------------------------

@@ -79,9 +79,12 @@ CHECK_OUTPUTS = ("results.sqlite", "results.sqlite-wal", "results.sqlite-shm", "
 def _prepare_check_out(path):
     """Make ``path`` ready for a fresh check: create it, or empty what a previous check wrote there.
 
-    A folder that exists, is not empty and holds no :data:`CHECK_MARKER` is refused (``--out .`` in a
-    repository must not empty it)."""
-    if os.path.isdir(path) and os.listdir(path) and not os.path.isfile(os.path.join(path, CHECK_MARKER)):
+    Only :data:`CHECK_OUTPUTS` are removed, and only from a folder that holds :data:`CHECK_MARKER` or
+    nothing but what a check writes (a check folder of an older version); anything else is refused
+    (``--out .`` in a repository must not empty it)."""
+    known = set(CHECK_OUTPUTS) | {CHECK_MARKER, "render-cache"}
+    if (os.path.isdir(path) and not os.path.isfile(os.path.join(path, CHECK_MARKER))
+            and set(os.listdir(path)) - known):
         raise UsageError(f"--out {path}: not a folder a check wrote (no {CHECK_MARKER} in it) and not empty; "
                          f"refusing to clear it: give a new or empty folder")
     _prepare_out(path)
