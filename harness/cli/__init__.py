@@ -21,6 +21,7 @@ COMMANDS = [
     "harness.cli.calibrate",           # calibrate
     "harness.cli.correct",   # correct
     "harness.cli.run",    # run, report, check
+    "harness.cli.view",   # view: the live viewer
 ]
 
 
@@ -28,7 +29,8 @@ COMMANDS = [
 #: CMD's module (the others pull in scipy, the solvers, the renderer: half a second)
 COMMAND_MODULES = {"lens": "harness.cli.lens", "render": "harness.cli.render",
                    "calibrate": "harness.cli.calibrate", "correct": "harness.cli.correct",
-                   "run": "harness.cli.run", "report": "harness.cli.run", "check": "harness.cli.run"}
+                   "run": "harness.cli.run", "report": "harness.cli.run", "check": "harness.cli.run",
+                   "view": "harness.cli.view"}
 
 
 class _Parser(argparse.ArgumentParser):

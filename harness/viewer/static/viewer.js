@@ -1,0 +1,311 @@
+// The viewer's page: controls and drawing only. Every pixel, map, scale and measure comes from the
+// server (the project's correction/ and metrics/ code); this script holds no lens formula.
+"use strict";
+const $ = (id) => document.getElementById(id);
+const KIND_DEFAULTS = {perspective: {fov: 90}, equirect: {}, cylindrical: {vfov: 120}, cubemap: {}};
+const state = {type: "view", kind: "perspective", yaw: 0, pitch: 0, roll: 0, fov: 90, vfov: null,
+               face: "front", scale: 1, method: "bilinear", methodB: "prefilter", ab: false, heat: false,
+               measures: true, frame: 0, seq: 0, t_input: 0};
+const stats = {painted: 0, latencies: [], frames: [], lastHead: null, errors: 0};
+window.viewerStats = stats;
+window.viewerState = state;
+let hello = null, ws = null, lastView = null, srcFactor = 1, footprint = [], playing = false;
+let lastFrameTime = 0, advancing = false;
+
+function connect() {
+  ws = new WebSocket(`ws://${location.host}/ws`);
+  ws.binaryType = "arraybuffer";
+  ws.onopen = () => { $("status").textContent = "connected"; };
+  ws.onclose = () => { $("status").textContent = "disconnected (is the server running?)"; };
+  ws.onmessage = (ev) => {
+    if (typeof ev.data === "string") onJson(JSON.parse(ev.data));
+    else onFrame(ev.data);
+  };
+}
+
+function send(extra) {
+  if (!ws || ws.readyState !== 1) return;
+  state.seq += 1;
+  state.t_input = performance.now();
+  ws.send(JSON.stringify(Object.assign({}, state, extra || {})));
+}
+window.viewerSend = send;
+
+function fillSelect(sel, items, value) {
+  sel.innerHTML = "";
+  for (const it of items) { const o = document.createElement("option"); o.value = o.textContent = it; sel.append(o); }
+  sel.value = value;
+}
+
+function kindDefaults(kind) {
+  const d = KIND_DEFAULTS[kind];
+  const fov = hello ? hello.lens.fov_deg : 180;
+  state.fov = kind === "cubemap" ? null : (d.fov !== undefined ? d.fov : fov);
+  state.vfov = kind === "equirect" ? fov : (d.vfov !== undefined ? d.vfov : null);
+  $("faceBox").hidden = kind !== "cubemap";
+}
+
+function showError(msg) {
+  const e = $("error");
+  e.textContent = msg;
+  e.hidden = !msg;
+}
+
+function onJson(d) {
+  if (d.type === "hello") {
+    hello = d;
+    const s = d.source;
+    $("sourceInfo").textContent = `${s.kind} ${s.name} · lens ${d.lens.name} (${d.lens.model}, ` +
+      `${d.lens.image_size[0]}×${d.lens.image_size[1]}, ${d.lens.fov_deg}°)`;
+    fillSelect($("kind"), d.kinds, state.kind);
+    fillSelect($("face"), d.faces, state.face);
+    fillSelect($("method"), d.methods, state.method);
+    fillSelect($("methodB"), d.methods, state.methodB);
+    $("video").hidden = s.frames <= 1;
+    $("scrub").max = String(s.frames - 1);
+    $("uncBox").hidden = !d.uncertainty;
+    if (d.uncertainty) {
+      const u = d.uncertainty, f = (x) => (x === null || x === undefined ? "–" : x.toPrecision(3));
+      $("uncText").hidden = false;
+      $("uncText").textContent = `stated uncertainty (calibrate, ${u.status}): 2σ ${f(u.px_2sigma)} px disc mean ` +
+        `(statistical ${f(u.stat_px_2sigma)} px, valley ${f(u.valley_px_2sigma)} px); field angle at the rim ` +
+        `${f(u.rim_theta_deg)}° ± ${f(u.rim_theta_sigma_deg)}° (drawn ±2σ on the fisheye frame)`;
+    }
+    kindDefaults(state.kind);
+    send();
+  } else if (d.type === "error") {
+    stats.errors += 1;
+    showError(d.message);
+  } else if (d.type === "measures") {
+    showMeasures(d);
+  } else if (d.type === "flicker") {
+    showFlicker(d);
+  }
+}
+
+function setNum(id, v, digits, suffix) {
+  const el = $(id);
+  el.dataset.value = v === null || v === undefined ? "" : String(v);
+  el.textContent = v === null || v === undefined ? "–" : v.toPrecision(digits) + (suffix || "");
+}
+
+function showMeasures(d) {
+  setNum("m_scale_centre", d.scale_centre, 4, "×");
+  setNum("m_scale_min", d.scale_min, 3, "×");
+  setNum("m_scale_max", d.scale_max, 3, "×");
+  setNum("m_shrunk", d.shrunk === null ? null : 100 * d.shrunk, 3, " %");
+  $("m_shrunk").dataset.value = d.shrunk === null ? "" : String(d.shrunk);
+  setNum("m_mosaic", d.mosaic, 4);
+  setNum("m_mosaic_ceiling", d.mosaic_ceiling, 4);
+  $("m_size").textContent = `${d.width}×${d.height} px, ${(100 * d.seen).toFixed(1)} % seen`;
+  $("measures").dataset.method = d.method;
+  $("measures").dataset.seq = String(d.seq);
+}
+
+function showFlicker(d) {
+  const p = $("flickerProgress");
+  if (d.state === "running") {
+    p.hidden = false; p.max = d.total; p.value = d.done;
+    $("flickerState").textContent = `pan frame ${d.done} of ${d.total}`;
+  } else if (d.state === "done") {
+    p.hidden = true;
+    setNum("m_F", d.F, 4); setNum("m_F_oracle", d.F_oracle, 4); setNum("m_ratio", d.ratio, 4);
+    $("flickerState").textContent = `${d.method}: ${d.steps} frames of ${d.width}×${d.height} px, ` +
+      `panned 1/${d.steps} px each (oracle ${d.oracle_factor}×)`;
+    $("m_F").dataset.method = d.method;
+  } else {
+    p.hidden = true;
+    $("flickerState").textContent = d.state === "error" ? d.message : "cancelled (the view changed)";
+  }
+}
+
+function clearFlicker() {
+  for (const id of ["m_F", "m_F_oracle", "m_ratio"]) setNum(id, null);
+}
+
+function put(canvas, buf, off, w, h) {
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  const img = new ImageData(new Uint8ClampedArray(buf, off, w * h * 4), w, h);
+  canvas.getContext("2d").putImageData(img, 0, 0);
+}
+
+function fit(stage, frame, w, h, native) {
+  stage.classList.toggle("native", native);
+  let k = 1;
+  if (!native) k = Math.min(stage.clientWidth / w, stage.clientHeight / h);
+  frame.style.width = `${w * k}px`;
+  frame.style.height = `${h * k}px`;
+  return k;
+}
+
+function onFrame(data) {
+  const dv = new DataView(data);
+  const n = dv.getUint32(0, true);
+  const head = JSON.parse(new TextDecoder().decode(new Uint8Array(data, 4, n)));
+  const base = 4 + n;
+  const at = (i) => base + head.buffers[i][0];
+  showError("");
+  stats.lastHead = head;
+  const a = head.panes[0];
+  put($("outA"), data, at(a.buf), a.w, a.h);
+  const B = $("outB");
+  B.hidden = head.panes.length < 2;
+  if (head.panes.length > 1) { const b = head.panes[1]; put(B, data, at(b.buf), b.w, b.h); }
+  $("heatCanvas").hidden = !head.heat;
+  $("heatLegend").hidden = !head.heat;
+  if (head.heat) put($("heatCanvas"), data, at(head.heat.buf), head.heat.w, head.heat.h);
+  if (head.source) {
+    put($("src"), data, at(head.source.buf), head.source.w, head.source.h);
+    srcFactor = head.source.factor;
+  }
+  fit($("outStage"), $("outFrame"), a.w, a.h, $("native").checked);
+  fit($("srcStage"), $("srcFrame"), $("src").width, $("src").height, false);
+  footprint = head.footprint;
+  const v = head.view;
+  const changed = !lastView || JSON.stringify(lastView) !== JSON.stringify(v);
+  if (changed) clearFlicker();
+  lastView = v;
+  drawSource();
+  swipe();
+  $("paneLabel").textContent = head.panes.map((p, i) => `${i ? "B" : "A"}: ${p.method}`).join(" | ") +
+    ` · ${v.width}×${v.height} px` + (v.narrowed ? ` (field of view narrowed to ${v.fov_deg.toFixed(1)}° ` +
+    `to stay within ${hello.max_side} px)` : "");
+  $("aim").textContent = `yaw ${v.yaw.toFixed(1)}° pitch ${v.pitch.toFixed(1)}°` +
+    (v.roll !== undefined ? ` roll ${v.roll.toFixed(1)}°` : "") +
+    (v.fov_deg !== undefined ? ` fov ${v.fov_deg.toFixed(1)}°` : "") +
+    ` · server ${head.ms.total.toFixed(0)} ms`;
+  $("cli").textContent = "python -m harness correct INPUT --model LENS --out OUT.png " + head.cli.join(" ");
+  $("cli").dataset.args = JSON.stringify(head.cli);
+  $("frameOut").textContent = `${head.frame + 1} / ${hello.source.frames}`;
+  $("mapState").textContent = head.map_built ? "map built for this view" : "map reused";
+  const t0 = head.t_input;
+  requestAnimationFrame(() => {
+    const ch = new MessageChannel();      // runs after the frame that holds this paint
+    ch.port1.onmessage = () => {
+      stats.painted += 1;
+      stats.latencies.push(performance.now() - t0);
+      stats.frames.push({seq: head.seq, frame: head.frame, map_built: head.map_built, ms: head.ms});
+      if (stats.frames.length > 2000) { stats.frames.shift(); stats.latencies.shift(); }
+      document.body.dataset.painted = String(head.seq);
+      if (playing) advance();
+    };
+    ch.port2.postMessage(0);
+  });
+}
+
+function drawSource() {
+  const c = $("srcOverlay"), s = $("src");
+  c.width = s.width; c.height = s.height;
+  const g = c.getContext("2d"), k = srcFactor;
+  const line = (pts, color, width, dash) => {
+    if (!pts || pts.length < 2) return;
+    g.beginPath(); g.strokeStyle = color; g.lineWidth = width; g.setLineDash(dash || []);
+    g.moveTo(pts[0][0] * k + 0.5 * k, pts[0][1] * k + 0.5 * k);
+    for (const p of pts) g.lineTo(p[0] * k + 0.5 * k, p[1] * k + 0.5 * k);
+    g.stroke();
+  };
+  // source pixel (x, y) has its centre at display ((x + 0.5) k - 0.5 + 0.5) in canvas units
+  line(hello.circle, "rgba(255,210,0,0.9)", 1.5);
+  if (hello.uncertainty && hello.uncertainty.rim_circles && $("unc").checked) {
+    for (const c2 of [hello.uncertainty.rim_circles[0], hello.uncertainty.rim_circles[2]]) {
+      line(c2, "rgba(255,60,255,0.9)", 1.2, [4, 3]);
+    }
+  }
+  for (const f of footprint) line(f, "rgba(60,255,120,0.95)", 2);
+  const [px, py] = hello.lens.principal_point;
+  g.setLineDash([]); g.strokeStyle = "cyan"; g.lineWidth = 1.5;
+  g.beginPath();
+  g.moveTo((px + 0.5) * k - 6, (py + 0.5) * k); g.lineTo((px + 0.5) * k + 6, (py + 0.5) * k);
+  g.moveTo((px + 0.5) * k, (py + 0.5) * k - 6); g.lineTo((px + 0.5) * k, (py + 0.5) * k + 6);
+  g.stroke();
+}
+
+function swipe() {
+  const on = state.ab;
+  $("swipeBox").hidden = !on;
+  $("swipeLine").hidden = !on;
+  const x = Number($("swipe").value);
+  $("outB").style.clipPath = `inset(0 0 0 ${x}%)`;
+  $("swipeLine").style.left = `${x}%`;
+}
+
+function scaleFromSlider() {
+  state.scale = Math.pow(2, Number($("scale").value));
+  $("scaleOut").textContent = `${state.scale.toPrecision(3)}×`;
+}
+
+// -- aiming --------------------------------------------------------------------------------------------
+let drag = null;
+function degPerPx() {
+  // the view's own angular step at its centre, as the server reports the view (UI scale only)
+  if (!lastView) return 0.1;
+  const fov = lastView.fov_deg !== undefined ? lastView.fov_deg : 90;
+  return fov / lastView.width * ($("outA").width / $("outFrame").clientWidth);
+}
+$("outStage").addEventListener("pointerdown", (e) => {
+  drag = {x: e.clientX, y: e.clientY};
+  $("outStage").setPointerCapture(e.pointerId);
+});
+$("outStage").addEventListener("pointermove", (e) => {
+  if (!drag) return;
+  const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+  drag = {x: e.clientX, y: e.clientY};
+  const k = degPerPx();
+  if (e.shiftKey && state.kind !== "cubemap") {
+    state.roll = Math.max(-180, Math.min(180, state.roll + dx * 0.25));
+  } else {
+    state.yaw = ((state.yaw - dx * k + 540) % 360) - 180;
+    state.pitch = Math.max(-90, Math.min(90, state.pitch + dy * k));
+  }
+  send();
+});
+const endDrag = () => { drag = null; };
+$("outStage").addEventListener("pointerup", endDrag);
+$("outStage").addEventListener("pointercancel", endDrag);
+$("outStage").addEventListener("wheel", (e) => {
+  e.preventDefault();
+  if (state.kind === "cubemap") return;
+  const f = Math.exp(e.deltaY * 0.001);
+  const max = state.kind === "perspective" ? 179 : 360;
+  state.fov = Math.max(1, Math.min(max, (state.fov || 90) * f));
+  if (state.vfov !== null) state.vfov = Math.max(1, Math.min(state.kind === "equirect" ? 360 : 179, state.vfov * f));
+  send();
+}, {passive: false});
+
+// -- controls ------------------------------------------------------------------------------------------
+$("kind").onchange = () => { state.kind = $("kind").value; kindDefaults(state.kind); send(); };
+$("face").onchange = () => { state.face = $("face").value; send(); };
+$("scale").oninput = () => { scaleFromSlider(); send(); };
+$("method").onchange = () => { state.method = $("method").value; send(); };
+$("methodB").onchange = () => { state.methodB = $("methodB").value; send(); };
+$("ab").onchange = () => { state.ab = $("ab").checked; send(); };
+$("heat").onchange = () => { state.heat = $("heat").checked; send(); };
+$("unc").onchange = () => drawSource();
+$("native").onchange = () => send();
+$("swipe").oninput = swipe;
+$("reset").onclick = () => { state.yaw = state.pitch = state.roll = 0; kindDefaults(state.kind); send(); };
+$("flicker").onclick = () => { if (ws) ws.send(JSON.stringify({type: "flicker"})); };
+$("scrub").oninput = () => { state.frame = Number($("scrub").value); send(); };
+$("play").onclick = () => {
+  playing = !playing;
+  $("play").textContent = playing ? "pause" : "play";
+  if (playing) advance();
+};
+function advance() {
+  // the next frame once this one is painted, at most at the video's own rate
+  const fps = (hello && hello.source.fps) || 25;
+  if (advancing) return;
+  advancing = true;
+  const wait = Math.max(0, 1000 / fps - (performance.now() - lastFrameTime));
+  setTimeout(() => {
+    advancing = false;
+    if (!playing) return;
+    lastFrameTime = performance.now();
+    state.frame = (state.frame + 1) % hello.source.frames;
+    $("scrub").value = String(state.frame);
+    send();
+  }, wait);
+}
+window.addEventListener("resize", () => { if (lastView) send(); });
+scaleFromSlider();
+connect();

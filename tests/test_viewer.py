@@ -1,0 +1,309 @@
+"""The live viewer (``python -m harness view``), in a real browser and from its command line.
+
+The browser tests drive Debian's Chromium (``/usr/bin/chromium``, installed
+by ``make setup``) through Playwright for Python, against the server started
+as a user would start it.  They check that the painted frame is what
+``harness correct`` writes for the same view (PSNR >= 40 dB; in fact equal,
+the frames travel as raw RGBA) and that the measures shown are those
+``harness view --measure`` prints.  Small images (160^2), few page loads.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import cv2
+import numpy as np
+import pytest
+
+from core import lens as L
+from correction import source_positions
+from correction.synthetic import ProceduralScene, render_fisheye, smooth_texture
+from harness.runner.sweep import pan_views
+from harness.viewer import session as S
+from metrics.image import psnr
+
+from .conftest import ROOT
+
+CHROMIUM = "/usr/bin/chromium"
+#: the launch flags for a sandbox-less container (no GPU, no network services of the browser's own)
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+#: where the README's screenshot is written when FISHEYE_VIEWER_SCREENSHOT=1
+SCREENSHOT = ROOT / "docs" / "viewer.png"
+SIZE = 160
+
+
+def _cli(*args, check=True):
+    r = subprocess.run([sys.executable, "-m", "harness", *args], cwd=ROOT, capture_output=True, text=True,
+                       timeout=120)
+    if check and r.returncode != 0:
+        raise AssertionError(f"harness {' '.join(args)}: rc {r.returncode}\n{r.stderr}")
+    return r
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    """A 160^2 equisolid fisheye image of three procedural radiances (one per channel) and its lens file."""
+    d = tmp_path_factory.mktemp("viewer")
+    lens = L.preset("equisolid", image_size=(SIZE, SIZE))
+    chans = [render_fisheye(f, lens, ss=2)[0] for f in
+             (ProceduralScene("checker", period=0.25).posed(), smooth_texture(), ProceduralScene("lines").posed())]
+    img = np.clip(np.rint(np.stack(chans, -1) * 255), 0, 255).astype(np.uint8)
+    cv2.imwrite(str(d / "fish.png"), img)
+    L.save(lens, d / "lens.json")
+    return d, lens, img
+
+
+# -- no browser -----------------------------------------------------------------------------------------
+def test_bad_input_is_one_line_and_exit_2(scene, tmp_path):
+    d, lens, img = scene
+    (tmp_path / "bad.json").write_text("{not json")
+    cv2.imwrite(str(tmp_path / "wrong.png"), np.zeros((50, 70, 3), np.uint8))
+    (tmp_path / "broken.mp4").write_bytes(b"\x00" * 100)
+    cases = [(["view", str(d / "fish.png"), "--model", str(tmp_path / "bad.json")], "not valid JSON"),
+             (["view", str(d / "fish.png"), "--model", str(tmp_path / "none.json")], "not found"),
+             (["view", str(tmp_path / "wrong.png"), "--model", str(d / "lens.json")], "70x50"),
+             (["view", str(tmp_path / "broken.mp4"), "--model", str(d / "lens.json")], "cannot open video"),
+             (["view", str(tmp_path / "missing.png"), "--model", str(d / "lens.json")], "input not found")]
+    for args, text in cases:
+        r = _cli(*args, check=False)
+        assert r.returncode == 2, (args, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and text in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+def test_pan_facing_the_view_is_the_reports_pan_and_an_exact_shift(scene):
+    """On the axis the viewer's flicker pan is the report's (``pan_views``); turned anywhere, frame t still
+    samples at column u what frame 0 samples at u + t/N (the measure's premise), to float64 accuracy."""
+    _, lens, _ = scene
+    v0 = S.view_of(lens, {"scale": 0.5})[0]
+    assert S.pan_views_facing(lens, v0, 0.5) == pan_views(lens, 0.5)
+    v = S.view_of(lens, {"scale": 1.0, "yaw": 25.0, "pitch": 30.0, "roll": 10.0})[0]
+    views = S.pan_views_facing(lens, v, 1.0)
+    n = len(views)
+    base = views[0]
+    rows = np.arange(base.height, dtype=np.float64)[::5]
+    cols = np.arange(base.width, dtype=np.float64)[5:-5:5]
+    u, vv = np.meshgrid(cols, rows)
+    for t in (1, 7, n - 1):
+        xt, yt, okt = source_positions(lens, views[t], u, vv)
+        x0, y0, ok0 = source_positions(lens, base, u + t / n, vv)
+        ok = okt & ok0
+        assert ok.mean() > 0.9
+        assert np.max(np.hypot(xt - x0, yt - y0)[ok]) < 1e-6
+
+
+def test_cli_measure_matches_the_sweeps_measures(scene):
+    """``view --measure`` prints the measures of the functions the page uses; its mosaic index is the metric's
+    own on the map's cells (nearest at 4x: well above bilinear's)."""
+    d, lens, img = scene
+    out = {}
+    for m in ("nearest", "bilinear"):
+        r = _cli("view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--measure", "--scale", "4",
+                 "--fov", "30", "--interp", m)
+        out[m] = json.loads(r.stdout)
+    v = S.view_of(lens, {"scale": 4.0, "fov": 30.0})[0]
+    assert out["nearest"]["measures"] == S.measures(img, lens, v, "nearest")
+    assert out["nearest"]["measures"]["mosaic"] > 2.0 > 1.3 > out["bilinear"]["measures"]["mosaic"]
+    assert abs(out["bilinear"]["measures"]["scale_centre"] - 4.0) < 0.05
+
+
+# -- the browser ----------------------------------------------------------------------------------------
+def _browser_or_skip():
+    missing = []
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("playwright (pip install -e '.[test]')")
+    if not os.path.exists(CHROMIUM):
+        missing.append(f"{CHROMIUM} (apt-get install chromium)")
+    if missing:
+        why = "the browser tests need " + " and ".join(missing) + "; make setup installs them"
+        if os.geteuid() == 0:     # CI runs as root after make setup: there, missing is a failure
+            pytest.fail(why)
+        pytest.skip(why)
+
+
+class Server:
+    def __init__(self, *args):
+        self.proc = subprocess.Popen([sys.executable, "-m", "harness", "view", *args, "--port", "0"], cwd=ROOT,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline()
+        m = re.search(r"http://\S+", line)
+        if not m:
+            self.proc.kill()
+            raise AssertionError(f"the viewer did not start: {line}{self.proc.stderr.read()}")
+        self.url = m.group(0)
+
+    def close(self):
+        self.proc.terminate()
+        try:
+            self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    _browser_or_skip()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(tempfile.mkdtemp(prefix="viewer-chromium-"), headless=True,
+                                                    executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+                                                    viewport={"width": 1280, "height": 860})
+        yield ctx
+        ctx.close()
+
+
+def _wait_frame(page, cond="true", timeout=30000):
+    """Wait until a frame painted after now satisfies ``cond`` (JS on ``h``, its header)."""
+    page.wait_for_function(f"(() => {{ const h = window.viewerStats.lastHead; "
+                           f"return h && document.body.dataset.painted === String(h.seq) && "
+                           f"h.seq === window.viewerState.seq && ({cond}); }})()", timeout=timeout)
+    return page.evaluate("window.viewerStats.lastHead")
+
+
+def _canvas(page, cid):
+    w, h, data = page.evaluate(f"""(() => {{ const c = document.getElementById('{cid}');
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        return [c.width, c.height, Array.from(d)]; }})()""")
+    return np.asarray(data, np.uint8).reshape(h, w, 4)
+
+
+def _shown(page, ids):
+    return {i: page.get_attribute(f"#m_{i}", "data-value") for i in ids}
+
+
+def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
+    """Open, drag, change scale and method: the painted frame is ``harness correct``'s and the measures shown
+    are ``harness view --measure``'s; the pan flicker, computed in the background with progress, too."""
+    d, lens, img = scene
+    srv = Server(str(d / "fish.png"), "--model", str(d / "lens.json"))
+    page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(srv.url)
+        h0 = _wait_frame(page)
+        assert h0["view"]["yaw"] == 0 and h0["source"]["w"] == SIZE
+        box = page.locator("#outStage").bounding_box()
+        cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(cx, cy)
+        page.mouse.down()
+        for k in range(1, 6):
+            page.mouse.move(cx - 12 * k, cy - 6 * k)
+        page.mouse.up()
+        page.locator("#scale").fill("-1")          # 2^-1 = 0.5x
+        page.locator("#method").select_option("nearest")
+        h = _wait_frame(page, "h.panes[0].method === 'nearest'")
+        v = h["view"]
+        assert v["scale"] == 0.5 and v["yaw"] > 5 and v["pitch"] < -2, v     # dragged left and up: turned right, down
+        assert h["footprint"] and len(h["footprint"][0]) > 8
+        painted = _canvas(page, "outA")
+        assert painted.shape[:2] == (v["height"], v["width"]) and np.all(painted[..., 3] == 255)
+        out = tmp_path / "cli.png"
+        _cli("correct", str(d / "fish.png"), "--model", str(d / "lens.json"), "--out", str(out), *h["cli"])
+        ref = cv2.cvtColor(cv2.imread(str(out)), cv2.COLOR_BGR2RGB)
+        assert ref.shape == painted.shape[:2] + (3,)
+        p = psnr(painted[..., :3].astype(np.float64) / 255, ref.astype(np.float64) / 255)
+        assert p >= 40.0 or not math.isfinite(p), p
+        assert np.array_equal(painted[..., :3], ref)       # raw RGBA on the wire: equal, not only close
+
+        args = h["cli"][h["cli"].index("--view"):]
+        cli = json.loads(_cli("view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--measure",
+                              "--flicker", *args).stdout)
+        page.wait_for_function("document.getElementById('measures').dataset.seq === "
+                               f"String({h['seq']})", timeout=30000)
+        ids = ("scale_centre", "scale_min", "scale_max", "shrunk", "mosaic", "mosaic_ceiling")
+        shown = _shown(page, ids)
+        for i in ids:
+            want = cli["measures"][i]
+            assert (shown[i] == "" and want is None) or float(shown[i]) == want, (i, shown[i], want)
+        assert 0.45 < float(shown["scale_centre"]) < 0.55 and float(shown["shrunk"]) > 0.5
+
+        page.click("#flicker")
+        page.wait_for_function("document.getElementById('m_F').dataset.value", timeout=60000)
+        seen_progress = page.evaluate("document.getElementById('flickerProgress').value")
+        f = _shown(page, ("F", "F_oracle", "ratio"))
+        assert float(f["F"]) == cli["flicker"]["F"] and float(f["ratio"]) == cli["flicker"]["ratio"]
+        assert seen_progress > 0
+        assert not errors, errors
+    finally:
+        page.close()
+        srv.close()
+
+
+def test_page_ab_heat_error_and_screenshot(scene, browser):
+    """A/B swipe and the local-scale overlay; a view the server refuses shows its message on the page and the
+    server goes on; the README's screenshot."""
+    d, lens, img = scene
+    srv = Server(str(d / "fish.png"), "--model", str(d / "lens.json"), "--max-side", "400")
+    page = browser.new_page()
+    try:
+        page.goto(srv.url)
+        _wait_frame(page)
+        page.locator("#kind").select_option("cubemap")
+        page.locator("#scale").fill("3")             # 8x: a cube face of ~1000 px, above --max-side 400
+        page.wait_for_function("!document.getElementById('error').hidden", timeout=30000)
+        msg = page.inner_text("#error")
+        assert "cube face at scale 8" in msg and "lower the scale" in msg
+        page.locator("#kind").select_option("perspective")
+        page.locator("#scale").fill("1.5")          # 2.83x
+        page.locator("#method").select_option("nearest")
+        page.check("#ab")
+        page.locator("#methodB").select_option("prefilter")
+        page.check("#heat")
+        h = _wait_frame(page, "h.panes.length === 2 && !!h.heat")
+        assert page.locator("#error").is_hidden()
+        a, b = _canvas(page, "outA"), _canvas(page, "outB")
+        assert a.shape == b.shape and not np.array_equal(a, b)
+        heat = _canvas(page, "heatCanvas")
+        # magnified everywhere at 2.8x: red over blue in the overlay, opaque where seen
+        seen = heat[..., 3] > 0
+        assert seen.mean() > 0.9 and np.mean(heat[..., 0][seen] > heat[..., 2][seen]) > 0.99
+        assert h["view"]["narrowed"] is False
+        page.wait_for_function("document.getElementById('m_mosaic').dataset.value", timeout=30000)
+        shot = os.path.join(tempfile.mkdtemp(), "viewer.png")
+        page.screenshot(path=shot)
+        if os.environ.get("FISHEYE_VIEWER_SCREENSHOT") == "1":
+            SCREENSHOT.parent.mkdir(exist_ok=True)
+            shutil.copy(shot, SCREENSHOT)
+    finally:
+        page.close()
+        srv.close()
+
+
+def test_video_plays_with_one_map(scene, browser, tmp_path):
+    """A video plays and scrubs; the map is built for the first frame of a view only."""
+    d, lens, img = scene
+    path = str(tmp_path / "clip.avi")
+    wr = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (SIZE, SIZE))
+    for k in range(6):
+        wr.write(np.roll(img, 3 * k, axis=1))
+    wr.release()
+    srv = Server(path, "--model", str(d / "lens.json"))
+    page = browser.new_page()
+    try:
+        page.goto(srv.url)
+        _wait_frame(page)
+        assert page.locator("#video").is_visible()
+        page.click("#play")
+        page.wait_for_function("window.viewerStats.frames.filter(f => f.frame >= 4).length > 0", timeout=30000)
+        page.click("#play")
+        frames = page.evaluate("window.viewerStats.frames")
+        assert frames[0]["map_built"] and not any(f["map_built"] for f in frames[1:])
+        assert len({f["frame"] for f in frames}) >= 4
+        page.locator("#scrub").fill("2")
+        h = _wait_frame(page, "h.frame === 2")
+        assert h["source"]["w"] == SIZE and not h["map_built"]
+    finally:
+        page.close()
+        srv.close()
