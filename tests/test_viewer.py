@@ -16,7 +16,6 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 
 import cv2
 import numpy as np
@@ -151,12 +150,12 @@ class Server:
 
 
 @pytest.fixture(scope="module")
-def browser():
+def browser(tmp_path_factory):
     _browser_or_skip()
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(tempfile.mkdtemp(prefix="viewer-chromium-"), headless=True,
+        ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("chromium")), headless=True,
                                                     executable_path=CHROMIUM, args=CHROMIUM_ARGS,
                                                     viewport={"width": 1280, "height": 860})
         yield ctx
@@ -241,15 +240,42 @@ def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
         srv.close()
 
 
-def test_page_ab_heat_error_and_screenshot(scene, browser):
-    """A/B swipe and the local-scale overlay; a view the server refuses shows its message on the page and the
-    server goes on; the README's screenshot."""
+#: the observability fields calibrate writes to diagnostics.json (solvers.observability), for the overlay
+OBSERVABILITY = {"sigma_px_mean": 0.21, "sigma_px_p95": 0.4, "uncertainty_px_2sigma": 0.5, "valley_px_2sigma": 0.1,
+                 "rim_theta_deg": 91.0, "rim_theta_sigma_deg": 0.75}
+
+
+def test_stated_uncertainty_overlay(scene, tmp_path):
+    """A calibrate lens's diagnostics.json beside the model: its 2-sigma figures, and the circles at the rim's
+    field angle +- 2 sigma drawn by the lens (outside, at and inside the stated rim)."""
+    d, lens, _ = scene
+    shutil.copy(d / "lens.json", tmp_path / "model.json")
+    (tmp_path / "diagnostics.json").write_text(json.dumps({"status": "ok", "observability": OBSERVABILITY}))
+    unc = S.uncertainty_overlay(lens, S.load_uncertainty(str(tmp_path / "model.json")))
+    assert unc["px_2sigma"] == 0.5 and unc["stat_px_2sigma"] == 0.42
+    cx, cy = lens.principal_point
+    radii = [np.mean(np.hypot(*(np.asarray(c) - (cx, cy)).T)) for c in unc["rim_circles"]]
+    want = [lens.project(np.array([[math.sin(t), 0.0, math.cos(t)]]))[0][0, 0] - cx
+            for t in np.radians([89.5, 91.0, 92.5])]
+    assert np.allclose(radii, want, rtol=1e-3) and radii[0] < radii[1] < radii[2]
+    assert S.load_uncertainty(str(d / "lens.json")) is None        # no diagnostics beside it: no overlay
+    r = _cli("view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--diagnostics",
+             str(tmp_path / "none.json"), check=False)
+    assert r.returncode == 2 and "diagnostics file not found" in r.stderr
+
+
+def test_page_ab_heat_error_and_screenshot(scene, browser, tmp_path):
+    """A/B swipe, the local-scale overlay, the stated uncertainty; a view the server refuses shows its message
+    on the page and the server goes on; the README's screenshot."""
     d, lens, img = scene
-    srv = Server(str(d / "fish.png"), "--model", str(d / "lens.json"), "--max-side", "400")
+    (tmp_path / "diagnostics.json").write_text(json.dumps({"status": "ok", "observability": OBSERVABILITY}))
+    srv = Server(str(d / "fish.png"), "--model", str(d / "lens.json"), "--max-side", "400",
+                 "--diagnostics", str(tmp_path / "diagnostics.json"))
     page = browser.new_page()
     try:
         page.goto(srv.url)
         _wait_frame(page)
+        assert "2σ 0.500 px" in page.inner_text("#uncText")
         page.locator("#kind").select_option("cubemap")
         page.locator("#scale").fill("3")             # 8x: a cube face of ~1000 px, above --max-side 400
         page.wait_for_function("!document.getElementById('error').hidden", timeout=30000)
@@ -270,12 +296,16 @@ def test_page_ab_heat_error_and_screenshot(scene, browser):
         seen = heat[..., 3] > 0
         assert seen.mean() > 0.9 and np.mean(heat[..., 0][seen] > heat[..., 2][seen]) > 0.99
         assert h["view"]["narrowed"] is False
-        page.wait_for_function("document.getElementById('m_mosaic').dataset.value", timeout=30000)
-        shot = os.path.join(tempfile.mkdtemp(), "viewer.png")
-        page.screenshot(path=shot)
-        if os.environ.get("FISHEYE_VIEWER_SCREENSHOT") == "1":
+        page.uncheck("#heat")                       # the picture: nearest | prefilter at 2.8x
+        h = _wait_frame(page, "!h.heat")
+        page.wait_for_function("document.getElementById('measures').dataset.seq === "
+                               f"String({h['seq']})", timeout=30000)
+        shot = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
+        assert shot.shape[:2] == (860, 1280)
+        if os.environ.get("FISHEYE_VIEWER_SCREENSHOT") == "1":   # the README's picture, kept small
             SCREENSHOT.parent.mkdir(exist_ok=True)
-            shutil.copy(shot, SCREENSHOT)
+            small = cv2.resize(shot, (800, 538), interpolation=cv2.INTER_AREA)
+            cv2.imwrite(str(SCREENSHOT), small, [cv2.IMWRITE_PNG_COMPRESSION, 9])
     finally:
         page.close()
         srv.close()

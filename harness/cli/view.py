@@ -9,6 +9,7 @@ JSON: what the browser tests compare the page with.
 from __future__ import annotations
 
 import json
+import os
 import socket
 import sys
 import threading
@@ -92,7 +93,7 @@ def run(args):
     if not local:
         print(f"warning: serving on {args.host}: anyone who can reach this address sees {args.image}",
               file=sys.stderr)
-    viewer = srv.Viewer(lens, source, uncertainty=unc, model_name=args.model, max_side=args.max_side)
+    viewer = srv.Viewer(lens, source, uncertainty=unc, model_name=os.path.basename(args.model), max_side=args.max_side)
     print(f"viewer: {url}  ({source.kind} {source.name}, {source.n_frames} frame(s); Ctrl-C to stop)", flush=True)
     if args.open:
         threading.Timer(0.5, webbrowser.open, (url,)).start()

@@ -1,0 +1,151 @@
+"""The viewer's drag rate: input event to painted frame, per method, in a real browser.
+
+A 1024^2 equisolid fisheye image, a 1024^2 perspective view (90 deg, the
+scale that gives 1024 px); ``python -m harness view`` serves it and headless
+Chromium (Debian's, driven by Playwright) drags across the corrected pane
+for ``SECONDS`` per method.  Every drag step turns the view, so every update
+builds a new map.  Printed per method: painted updates per second while
+dragging, the ratio to bilinear, the time from the pointer event to the
+frame that shows it (median, 90th percentile), the server's time per update,
+and, side by side, the same update (``build_map`` + ``correct`` for a new
+yaw) in this process without server or browser, whose rate bounds the
+page's.  The target: bilinear >= 20 updates/s.
+
+    python benchmarks/bench_viewer.py [--seconds 4] [--methods bilinear,nearest]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from core import lens as L  # noqa: E402
+from correction import METHODS, build_map, correct, view_at_scale  # noqa: E402
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+SIZE = 1024
+
+
+def source(d):
+    """A 1024^2 textured BGR image (blurred noise and lines) and its equisolid lens file."""
+    rng = np.random.default_rng(0)
+    img = cv2.GaussianBlur((rng.random((SIZE, SIZE, 3)) * 255).astype(np.uint8), (0, 0), 1.5)
+    for k in range(0, SIZE, 32):
+        cv2.line(img, (k, 0), (SIZE - 1 - k, SIZE - 1), (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.imwrite(str(d / "fish.png"), img)
+    lens = L.preset("equisolid", image_size=(SIZE, SIZE))
+    L.save(lens, d / "lens.json")
+    return img, lens
+
+
+def scale_for_width(lens, width, fov=90.0):
+    s = width / view_at_scale(lens, "perspective", 1.0, fov_deg=fov).width
+    for _ in range(5):
+        w = view_at_scale(lens, "perspective", s, fov_deg=fov).width
+        if w == width:
+            break
+        s *= width / w
+    return s
+
+
+def in_process(img, lens, scale, method, seconds):
+    """Updates per second of build_map + correct for a new yaw each time (no server, no browser)."""
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds or n < 2:
+        v = view_at_scale(lens, "perspective", scale, fov_deg=90.0, yaw=40.0 + 0.0137 * n)
+        build_map(lens, v)
+        correct(img, lens, v, method)
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def browser_rate(page, method, seconds):
+    page.evaluate(f"window.viewerState.method = {method!r}; window.viewerSend();")
+    page.wait_for_function(f"window.viewerStats.lastHead && window.viewerStats.lastHead.panes[0].method === "
+                           f"{method!r} && document.body.dataset.painted === String(window.viewerState.seq)",
+                           timeout=120000)
+    box = page.locator("#outStage").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    start = page.evaluate("window.viewerStats.latencies.length")
+    painted0 = page.evaluate("window.viewerStats.painted")
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    t0 = time.perf_counter()
+    k = 0
+    while time.perf_counter() - t0 < seconds:
+        k += 1
+        page.mouse.move(cx + 60 * np.sin(k / 15), cy + 20 * np.cos(k / 23))
+        time.sleep(0.004)
+    dt = time.perf_counter() - t0
+    page.mouse.up()
+    painted = page.evaluate("window.viewerStats.painted") - painted0
+    lat = np.asarray(page.evaluate(f"window.viewerStats.latencies.slice({start})"), float)
+    srv = [f["ms"]["total"] for f in page.evaluate(f"window.viewerStats.frames.slice({start})")]
+    page.wait_for_timeout(300)
+    return {"rate": painted / dt, "lat_med": float(np.median(lat)) if lat.size else float("nan"),
+            "lat_p90": float(np.percentile(lat, 90)) if lat.size else float("nan"),
+            "server_ms": float(np.median(srv)) if srv else float("nan"), "n": painted}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--methods", default=",".join(METHODS))
+    a = ap.parse_args()
+    methods = [m for m in a.methods.split(",") if m]
+    from playwright.sync_api import sync_playwright
+
+    d = Path(tempfile.mkdtemp(prefix="bench-viewer-"))
+    img, lens = source(d)
+    scale = scale_for_width(lens, SIZE)
+    view = view_at_scale(lens, "perspective", scale, fov_deg=90.0)
+    print(f"source {SIZE}x{SIZE} equisolid 185 deg; view perspective 90 deg {view.width}x{view.height} "
+          f"(scale {scale:.4f}); {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
+    srv = subprocess.Popen([sys.executable, "-m", "harness", "view", str(d / "fish.png"), "--model",
+                            str(d / "lens.json"), "--port", "0"], cwd=ROOT, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    url = re.search(r"http://\S+", srv.stdout.readline()).group(0)
+    rows = []
+    try:
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(tempfile.mkdtemp(), headless=True, executable_path=CHROMIUM,
+                                                        args=ARGS, viewport={"width": 1600, "height": 1000})
+            page = ctx.new_page()
+            page.goto(url)
+            page.wait_for_function("window.viewerStats && window.viewerStats.painted > 0", timeout=60000)
+            page.evaluate(f"window.viewerState.scale = {scale!r}; window.viewerSend();")
+            for m in methods:
+                r = browser_rate(page, m, a.seconds)
+                r["inproc"] = in_process(img, lens, scale, m, min(a.seconds, 2.0))
+                rows.append((m, r))
+                print(f"  {m:16s} {r['rate']:6.1f} updates/s", flush=True)
+            head = page.evaluate("window.viewerStats.lastHead")
+            assert head["view"]["width"] == SIZE, head["view"]
+            ctx.close()
+    finally:
+        srv.terminate()
+    base = dict(rows).get("bilinear", {}).get("rate")
+    print(f"\n{'method':16s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
+          f"{'server ms':>9s} {'in-process/s':>12s} {'page/in-proc':>12s}")
+    for m, r in rows:
+        rel = r["rate"] / base if base else float("nan")
+        print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
+              f"{r['server_ms']:9.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
