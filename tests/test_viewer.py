@@ -240,6 +240,41 @@ def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
         srv.close()
 
 
+def test_server_serves_only_its_page(scene):
+    """127.0.0.1 by default; its page and files, nothing else (no path reaches the file system); a foreign
+    Host is refused (DNS rebinding) and so is a WebSocket from another origin; a same-origin one says hello."""
+    import http.client
+
+    from websockets.exceptions import InvalidStatus, WebSocketException
+    from websockets.sync.client import connect
+
+    d, _, _ = scene
+    srv = Server(str(d / "fish.png"), "--model", str(d / "lens.json"))
+    try:
+        host, port = srv.url.split("//")[1].rstrip("/").split(":")
+        assert host == "127.0.0.1"
+
+        def get(path, hdr=None):
+            c = http.client.HTTPConnection(host, int(port), timeout=10)
+            c.request("GET", path, headers=hdr or {})
+            r = c.getresponse()
+            return r.status, r.read()
+
+        assert get("/")[0] == 200 and get("/viewer.js")[0] == 200
+        for path in ("/fish.png", str(d / "fish.png"), "/../../etc/passwd", "/static/../session.py",
+                     "/%2e%2e/%2e%2e/etc/passwd", "/viewer.js/.."):
+            assert get(path)[0] == 404, path
+        assert get("/", {"Host": "evil.example"})[0] == 400
+        with pytest.raises((InvalidStatus, WebSocketException, OSError)):
+            with connect(f"ws://{host}:{port}/ws", origin="http://evil.example", open_timeout=10) as ws:
+                ws.recv(timeout=10)
+        with connect(f"ws://{host}:{port}/ws", origin=f"http://{host}:{port}", open_timeout=10) as ws:
+            hello = json.loads(ws.recv(timeout=10))
+        assert hello["type"] == "hello" and hello["source"]["name"] == "fish.png" and "path" not in hello["source"]
+    finally:
+        srv.close()
+
+
 #: the observability fields calibrate writes to diagnostics.json (solvers.observability), for the overlay
 OBSERVABILITY = {"sigma_px_mean": 0.21, "sigma_px_p95": 0.4, "uncertainty_px_2sigma": 0.5, "valley_px_2sigma": 0.1,
                  "rim_theta_deg": 91.0, "rim_theta_sigma_deg": 0.75}
