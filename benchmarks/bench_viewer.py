@@ -4,8 +4,8 @@ A 1024^2 equisolid fisheye image, a 1024^2 perspective view (90 deg, the
 scale that gives 1024 px); ``python -m harness view`` serves it and headless
 Chromium (Debian's, driven by Playwright) drags across the corrected pane
 for ``SECONDS`` per method.  Every drag step turns the view, so every update
-builds a new map.  Printed per method: painted updates per second while
-dragging, the ratio to bilinear, the time from the pointer event to the
+builds a new map.  Printed per method: painted updates per second from the
+first drag step to the paint of the last view asked for, the ratio to bilinear, the time from the pointer event to the
 frame that shows it (median, 90th percentile), the server's time per update,
 and, side by side, the same update (``build_map`` + ``correct`` for a new
 yaw) in this process without server or browser, whose rate bounds the
@@ -89,8 +89,10 @@ def browser_rate(page, method, seconds):
         k += 1
         page.mouse.move(cx + 60 * np.sin(k / 15), cy + 20 * np.cos(k / 23))
         time.sleep(0.004)
-    dt = time.perf_counter() - t0
     page.mouse.up()
+    # the last view asked for is painted too (a slow method may not have painted within the drag)
+    page.wait_for_function("document.body.dataset.painted === String(window.viewerState.seq)", timeout=300000)
+    dt = time.perf_counter() - t0
     painted = page.evaluate("window.viewerStats.painted") - painted0
     lat = np.asarray(page.evaluate(f"window.viewerStats.latencies.slice({start})"), float)
     srv = [f["ms"]["total"] for f in page.evaluate(f"window.viewerStats.frames.slice({start})")]

@@ -347,28 +347,40 @@ def test_page_ab_heat_error_and_screenshot(scene, browser, tmp_path):
 
 
 def test_video_plays_with_one_map(scene, browser, tmp_path):
-    """A video plays and scrubs; the map is built for the first frame of a view only."""
+    """A video plays, pauses and scrubs with the map built for the first frame of the view only; a frame that
+    cannot be decoded (the file cut short) is one line on the page, and the next frame shows again."""
     d, lens, img = scene
-    path = str(tmp_path / "clip.avi")
-    wr = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (SIZE, SIZE))
-    for k in range(6):
+    full, cut = str(tmp_path / "full.avi"), str(tmp_path / "cut.avi")
+    wr = cv2.VideoWriter(full, cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (SIZE, SIZE))
+    for k in range(8):
         wr.write(np.roll(img, 3 * k, axis=1))
     wr.release()
-    srv = Server(path, "--model", str(d / "lens.json"))
+    data = open(full, "rb").read()
+    open(cut, "wb").write(data[:int(len(data) * 0.55)])
+    cap = cv2.VideoCapture(cut)
+    good = 0
+    while cap.read()[0]:
+        good += 1
+    cap.release()
+    assert 3 <= good < 8
+    srv = Server(cut, "--model", str(d / "lens.json"))
     page = browser.new_page()
     try:
         page.goto(srv.url)
         _wait_frame(page)
         assert page.locator("#video").is_visible()
         page.click("#play")
-        page.wait_for_function("window.viewerStats.frames.filter(f => f.frame >= 4).length > 0", timeout=30000)
+        page.wait_for_function("window.viewerStats.frames.filter(f => f.frame >= 2).length > 0", timeout=30000)
         page.click("#play")
         frames = page.evaluate("window.viewerStats.frames")
         assert frames[0]["map_built"] and not any(f["map_built"] for f in frames[1:])
-        assert len({f["frame"] for f in frames}) >= 4
-        page.locator("#scrub").fill("2")
-        h = _wait_frame(page, "h.frame === 2")
-        assert h["source"]["w"] == SIZE and not h["map_built"]
+        assert len({f["frame"] for f in frames}) >= 3
+        page.locator("#scrub").fill("7")
+        page.wait_for_function("!document.getElementById('error').hidden", timeout=30000)
+        assert "frame 7 of the 8 the file lists cannot be decoded" in page.inner_text("#error")
+        page.locator("#scrub").fill("1")
+        h = _wait_frame(page, "h.frame === 1")
+        assert h["source"]["w"] == SIZE and not h["map_built"] and page.locator("#error").is_hidden()
     finally:
         page.close()
         srv.close()

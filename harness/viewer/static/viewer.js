@@ -195,8 +195,9 @@ function onFrame(data) {
 
 function drawSource() {
   const c = $("srcOverlay"), s = $("src");
-  c.width = s.width; c.height = s.height;
+  if (c.width !== s.width || c.height !== s.height) { c.width = s.width; c.height = s.height; }
   const g = c.getContext("2d"), k = srcFactor;
+  g.clearRect(0, 0, c.width, c.height);
   const line = (pts, color, width, dash) => {
     if (!pts || pts.length < 2) return;
     g.beginPath(); g.strokeStyle = color; g.lineWidth = width; g.setLineDash(dash || []);
