@@ -6,7 +6,8 @@ Chromium (Debian's, driven by Playwright) drags across the corrected pane
 for ``SECONDS`` per method.  Every drag step turns the view, so every update
 builds a new map.  Printed per method: painted updates per second from the
 first drag step to the paint of the last view asked for, the ratio to bilinear, the time from the pointer event to the
-frame that shows it (median, 90th percentile), the server's time per update,
+frame that shows it (median, 90th percentile), the server's time per update
+(map, correction, packing), the page's (unpacking and putImageData),
 and, side by side, the same update (``build_map`` + ``correct`` for a new
 yaw) in this process without server or browser, whose rate bounds the
 page's.  The target: bilinear >= 20 updates/s.
@@ -37,6 +38,18 @@ CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 SIZE = 1024
+#: the drag: pointer events dispatched in the page every 8 ms (125 Hz, a mouse's rate) on the corrected pane;
+#: Playwright's own mouse waits for the browser to acknowledge each event, which under load paces the drag
+#: instead of the viewer
+DRAG_START = """(() => { const el = document.getElementById('outStage'); const r = el.getBoundingClientRect();
+  const cx = r.left + r.width / 2, cy = r.top + r.height / 2; let k = 0;
+  el.dispatchEvent(new PointerEvent('pointerdown', {clientX: cx, clientY: cy, pointerId: 1, bubbles: true}));
+  window.__drag = setInterval(() => { k += 1; el.dispatchEvent(new PointerEvent('pointermove',
+    {clientX: cx + 60 * Math.sin(k / 15), clientY: cy + 20 * Math.cos(k / 23), pointerId: 1, bubbles: true})); },
+    8); })()"""
+DRAG_STOP = """(() => { clearInterval(window.__drag);
+  document.getElementById('outStage').dispatchEvent(new PointerEvent('pointerup', {pointerId: 1, bubbles: true}));
+  })()"""
 
 
 def source(d):
@@ -77,29 +90,27 @@ def browser_rate(page, method, seconds):
     page.wait_for_function(f"window.viewerStats.lastHead && window.viewerStats.lastHead.panes[0].method === "
                            f"{method!r} && document.body.dataset.painted === String(window.viewerState.seq)",
                            timeout=120000)
-    box = page.locator("#outStage").bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     start = page.evaluate("window.viewerStats.latencies.length")
     painted0 = page.evaluate("window.viewerStats.painted")
-    page.mouse.move(cx, cy)
-    page.mouse.down()
+    seq0 = page.evaluate("window.viewerState.seq")
     t0 = time.perf_counter()
-    k = 0
-    while time.perf_counter() - t0 < seconds:
-        k += 1
-        page.mouse.move(cx + 60 * np.sin(k / 15), cy + 20 * np.cos(k / 23))
-        time.sleep(0.004)
-    page.mouse.up()
+    page.evaluate(DRAG_START)
+    time.sleep(seconds)
+    page.evaluate(DRAG_STOP)
     # the last view asked for is painted too (a slow method may not have painted within the drag)
     page.wait_for_function("document.body.dataset.painted === String(window.viewerState.seq)", timeout=300000)
     dt = time.perf_counter() - t0
     painted = page.evaluate("window.viewerStats.painted") - painted0
+    sends = page.evaluate("window.viewerState.seq") - seq0
     lat = np.asarray(page.evaluate(f"window.viewerStats.latencies.slice({start})"), float)
-    srv = [f["ms"]["total"] for f in page.evaluate(f"window.viewerStats.frames.slice({start})")]
+    fr = page.evaluate(f"window.viewerStats.frames.slice({start})")
+    srv = [f["ms"]["total"] for f in fr]
+    pms = [f["page_ms"] for f in fr]
     page.wait_for_timeout(300)
     return {"rate": painted / dt, "lat_med": float(np.median(lat)) if lat.size else float("nan"),
             "lat_p90": float(np.percentile(lat, 90)) if lat.size else float("nan"),
-            "server_ms": float(np.median(srv)) if srv else float("nan"), "n": painted}
+            "server_ms": float(np.median(srv)) if srv else float("nan"),
+            "page_ms": float(np.median(pms)) if pms else float("nan"), "n": painted, "sends": sends}
 
 
 def main():
@@ -141,11 +152,11 @@ def main():
         srv.terminate()
     base = dict(rows).get("bilinear", {}).get("rate")
     print(f"\n{'method':16s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
-          f"{'server ms':>9s} {'in-process/s':>12s} {'page/in-proc':>12s}")
+          f"{'server ms':>9s} {'page ms':>7s} {'events/s':>8s} {'in-process/s':>12s} {'page/in-proc':>12s}")
     for m, r in rows:
         rel = r["rate"] / base if base else float("nan")
         print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
-              f"{r['server_ms']:9.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+              f"{r['server_ms']:9.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 

@@ -3,9 +3,9 @@
 Why this stack: Starlette is a small, maintained ASGI toolkit whose
 WebSocket is the whole transport (no build step, no client library: the
 page uses the browser's own ``WebSocket``); uvicorn runs it in the command's
-process.  Frames travel as raw RGBA (no encoding on the server, none to
-decode in the page: ``putImageData``), so what the page paints is byte for
-byte what ``correction.correct`` returned.
+process.  Frames travel as raw 8-bit RGB (or grey; no encoding on the server, none to
+decode in the page, which adds the alpha and calls ``putImageData``), so what
+the page paints is byte for byte what ``correction.correct`` returned.
 
 Safety: the app answers ``/``, its three static files (read once, at start)
 and ``/ws``; nothing a request names reaches the file system (frames come
@@ -36,6 +36,8 @@ FILES = {"/": ("index.html", "text/html; charset=utf-8"),
          "/viewer.css": ("viewer.css", "text/css; charset=utf-8")}
 #: seconds a view must stay unchanged before its measures are computed
 MEASURE_DELAY = 0.15
+#: seconds to wait for the page's paint of the last frame before sending the next one anyway
+ACK_TIMEOUT = 5.0
 
 
 def _imports():
@@ -69,6 +71,7 @@ class Viewer:
     def render(self, req: dict, sent_frame):
         """The answer to one view request: ``(header dict, [buffers])`` (runs in a worker thread)."""
         t0 = time.perf_counter()
+        started = time.time()
         lens = self.lens
         view, kind, kw, scale, narrowed = S.view_of(lens, req, self.max_side)
         methods = [req.get("method", "bilinear")]
@@ -86,9 +89,10 @@ class Viewer:
         for meth in methods:
             out, _ = correct(img, lens, view, meth)
             outs.append(out)
-            rgba = S.to_display(out)
-            panes.append({"method": meth, "w": int(view.width), "h": int(view.height), "buf": len(bufs)})
-            bufs.append(rgba)
+            px = S.to_wire(out)
+            panes.append({"method": meth, "w": int(view.width), "h": int(view.height), "ch": _ch(px),
+                          "buf": len(bufs)})
+            bufs.append(px)
         t_corr = time.perf_counter()
         head = {"type": "frame", "seq": req.get("seq"), "t_input": req.get("t_input"), "frame": frame,
                 "view": {"kind": kind, **{k: v for k, v in kw.items()}, "scale": scale, "width": int(view.width),
@@ -97,15 +101,21 @@ class Viewer:
                 "map_built": not cached, "panes": panes, "footprint": S.footprint(m),
                 "seen": float(m.valid.mean())}
         if req.get("heat"):
-            head["heat"] = {"w": int(view.width), "h": int(view.height), "buf": len(bufs)}
+            head["heat"] = {"w": int(view.width), "h": int(view.height), "ch": 4, "buf": len(bufs)}
             bufs.append(S.heat_overlay(magnification(lens, view)))
         if frame != sent_frame:
-            rgba, k = S.source_display(img)
-            head["source"] = {"w": int(rgba.shape[1]), "h": int(rgba.shape[0]), "factor": k, "buf": len(bufs)}
-            bufs.append(rgba)
+            px, k = S.source_display(img)
+            head["source"] = {"w": int(px.shape[1]), "h": int(px.shape[0]), "ch": _ch(px), "factor": k,
+                              "buf": len(bufs)}
+            bufs.append(px)
         head["ms"] = {"map": 1e3 * (t_map - t0), "correct": 1e3 * (t_corr - t_map),
                       "total": 1e3 * (time.perf_counter() - t0)}
+        head["clock"] = {"started": 1e3 * started, "done": 1e3 * time.time()}     # epoch ms, for the benchmark
         return head, bufs, (img, view, scale, methods[0], outs[0])
+
+
+def _ch(a):
+    return 1 if a.ndim == 2 else int(a.shape[2])
 
 
 def _int(v):
@@ -132,7 +142,10 @@ def pack(head: dict, bufs) -> bytes:
 
 
 class Connection:
-    """One page: the latest request wins; frames, measures and the flicker job in worker threads."""
+    """One page: the latest request wins; frames, measures and the flicker job in worker threads.
+
+    A frame is sent once the page has painted the one before (its ``ack``): frames never queue in the
+    socket, so what the page paints is never older than one frame in flight and the one being computed."""
 
     def __init__(self, ws, viewer: Viewer):
         self.ws, self.v = ws, viewer
@@ -145,6 +158,8 @@ class Connection:
         self.measure_task = None
         self.flicker_cancel = None
         self.loop = asyncio.get_running_loop()
+        self.acked = asyncio.Event()    # the page painted the last frame sent: one frame in flight at most
+        self.acked.set()
 
     async def send_json(self, d):
         async with self.send_lock:
@@ -169,6 +184,8 @@ class Connection:
                 if t == "view":
                     self.latest = d
                     self.wake.set()
+                elif t == "ack":
+                    self.acked.set()
                 elif t == "flicker":
                     self.start_flicker()
                 elif t == "cancel_flicker":
@@ -200,6 +217,12 @@ class Connection:
                 self._cancel_flicker()
             self.last = (*last[:4], last[4], head["frame"])
             self.render_count += 1
+            try:            # the next frame is computed while this one travels, sent once the last is painted
+                await asyncio.wait_for(self.acked.wait(), ACK_TIMEOUT)
+            except asyncio.TimeoutError:
+                pass
+            self.acked.clear()
+            head["clock"]["sent"] = 1e3 * time.time()
             await self.send_bytes(pack(head, bufs))
             if req.get("measures", True):
                 if self.measure_task is not None:

@@ -229,14 +229,31 @@ def to_display(img) -> np.ndarray:
     return cv2.cvtColor(a[..., 0], cv2.COLOR_GRAY2RGBA)
 
 
+def to_wire(img) -> np.ndarray:
+    """An image as the page receives it: 8-bit RGB, or one channel for grey (the page adds the alpha).
+
+    The same 8 bits as :func:`to_display`, a quarter (RGB) or three quarters (grey) fewer bytes to send."""
+    a = np.asarray(img)
+    if a.dtype == np.uint16:
+        a = (a >> 8).astype(np.uint8)
+    elif a.dtype != np.uint8:
+        a = np.clip(np.rint(np.asarray(a, np.float32) * 255.0), 0, 255).astype(np.uint8)
+    if a.ndim == 2:
+        return np.ascontiguousarray(a)
+    if a.shape[2] in (3, 4):
+        return cv2.cvtColor(a, cv2.COLOR_BGR2RGB if a.shape[2] == 3 else cv2.COLOR_BGRA2RGB)
+    return np.ascontiguousarray(a[..., 0])
+
+
 def source_display(img, side: int = SOURCE_DISPLAY_SIDE):
-    """``(rgba, factor)``: the fisheye frame for the page, at most ``side`` px (factor = display / source)."""
+    """``(rgb, factor)``: the fisheye frame for the page (:func:`to_wire`), at most ``side`` px
+    (factor = display / source)."""
     h, w = img.shape[:2]
     k = min(1.0, side / max(w, h))
-    rgba = to_display(img)
+    rgb = to_wire(img)
     if k < 1.0:
-        rgba = cv2.resize(rgba, (max(1, round(w * k)), max(1, round(h * k))), interpolation=cv2.INTER_AREA)
-    return np.ascontiguousarray(rgba), rgba.shape[1] / w
+        rgb = cv2.resize(rgb, (max(1, round(w * k)), max(1, round(h * k))), interpolation=cv2.INTER_AREA)
+    return np.ascontiguousarray(rgb), rgb.shape[1] / w
 
 
 def footprint(m, step: int = 8) -> list:

@@ -123,9 +123,20 @@ function clearFlicker() {
   for (const id of ["m_F", "m_F_oracle", "m_ratio"]) setNum(id, null);
 }
 
-function put(canvas, buf, off, w, h) {
+function put(canvas, buf, off, w, h, ch) {
+  // raw 8-bit pixels (RGB, grey or RGBA) into the canvas, as sent: the page adds only the alpha
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
-  const img = new ImageData(new Uint8ClampedArray(buf, off, w * h * 4), w, h);
+  let img = canvas._img;
+  if (!img || img.width !== w || img.height !== h) { img = canvas._img = new ImageData(w, h); img.data.fill(255); }
+  const src = new Uint8Array(buf, off, w * h * ch);
+  if (ch === 4) img.data.set(src);
+  else {   // one 32-bit store per pixel, alpha 255 (canvas pixels are little-endian RGBA)
+    const d32 = new Uint32Array(img.data.buffer), n = w * h;
+    if (ch === 3) for (let p = 0, i = 0; p < n; p += 1, i += 3) {
+      d32[p] = 0xff000000 | (src[i + 2] << 16) | (src[i + 1] << 8) | src[i];
+    }
+    else for (let p = 0; p < n; p += 1) { const v = src[p]; d32[p] = 0xff000000 | (v << 16) | (v << 8) | v; }
+  }
   canvas.getContext("2d").putImageData(img, 0, 0);
 }
 
@@ -139,6 +150,7 @@ function fit(stage, frame, w, h, native) {
 }
 
 function onFrame(data) {
+  const tRecv = performance.now();
   const dv = new DataView(data);
   const n = dv.getUint32(0, true);
   const head = JSON.parse(new TextDecoder().decode(new Uint8Array(data, 4, n)));
@@ -147,15 +159,15 @@ function onFrame(data) {
   showError("");
   stats.lastHead = head;
   const a = head.panes[0];
-  put($("outA"), data, at(a.buf), a.w, a.h);
+  put($("outA"), data, at(a.buf), a.w, a.h, a.ch);
   const B = $("outB");
   B.hidden = head.panes.length < 2;
-  if (head.panes.length > 1) { const b = head.panes[1]; put(B, data, at(b.buf), b.w, b.h); }
+  if (head.panes.length > 1) { const b = head.panes[1]; put(B, data, at(b.buf), b.w, b.h, b.ch); }
   $("heatCanvas").hidden = !head.heat;
   $("heatLegend").hidden = !head.heat;
-  if (head.heat) put($("heatCanvas"), data, at(head.heat.buf), head.heat.w, head.heat.h);
+  if (head.heat) put($("heatCanvas"), data, at(head.heat.buf), head.heat.w, head.heat.h, 4);
   if (head.source) {
-    put($("src"), data, at(head.source.buf), head.source.w, head.source.h);
+    put($("src"), data, at(head.source.buf), head.source.w, head.source.h, head.source.ch);
     srcFactor = head.source.factor;
   }
   fit($("outStage"), $("outFrame"), a.w, a.h, $("native").checked);
@@ -178,15 +190,21 @@ function onFrame(data) {
   $("cli").dataset.args = JSON.stringify(head.cli);
   $("frameOut").textContent = `${head.frame + 1} / ${hello.source.frames}`;
   $("mapState").textContent = head.map_built ? "map built for this view" : "map reused";
-  const t0 = head.t_input;
+  const t0 = head.t_input, tDrawn = performance.now();
   requestAnimationFrame(() => {
     const ch = new MessageChannel();      // runs after the frame that holds this paint
     ch.port1.onmessage = () => {
       stats.painted += 1;
       stats.latencies.push(performance.now() - t0);
-      stats.frames.push({seq: head.seq, frame: head.frame, map_built: head.map_built, ms: head.ms});
+      stats.frames.push({seq: head.seq, frame: head.frame, map_built: head.map_built, ms: head.ms,
+                         page_ms: tDrawn - tRecv, recv_at: tRecv - t0,
+                         // server clock (epoch ms) against the page's: queued, waited for the last paint, in transit
+                         queued: head.clock.started - (performance.timeOrigin + t0),
+                         held: head.clock.sent - head.clock.done,
+                         transit: performance.timeOrigin + tRecv - head.clock.sent});
       if (stats.frames.length > 2000) { stats.frames.shift(); stats.latencies.shift(); }
       document.body.dataset.painted = String(head.seq);
+      if (ws && ws.readyState === 1) ws.send(JSON.stringify({type: "ack", seq: head.seq}));
       if (playing) advance();
     };
     ch.port2.postMessage(0);
@@ -245,7 +263,7 @@ function degPerPx() {
 }
 $("outStage").addEventListener("pointerdown", (e) => {
   drag = {x: e.clientX, y: e.clientY};
-  $("outStage").setPointerCapture(e.pointerId);
+  try { $("outStage").setPointerCapture(e.pointerId); } catch (err) { /* a synthetic pointer */ }
 });
 $("outStage").addEventListener("pointermove", (e) => {
   if (!drag) return;
