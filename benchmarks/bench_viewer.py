@@ -7,7 +7,8 @@ for ``SECONDS`` per method.  Every drag step turns the view, so every update
 builds a new map.  Printed per method: painted updates per second from the
 first drag step to the paint of the last view asked for, the ratio to bilinear, the time from the pointer event to the
 frame that shows it (median, 90th percentile), the server's time per update
-(map, correction, packing), the page's (unpacking and putImageData),
+(map, correction, packing), the message's time from the server's send to the
+page (both clocks are this machine's), the page's (unpacking and putImageData),
 and, side by side, the same update (``build_map`` + ``correct`` for a new
 yaw) in this process without server or browser, whose rate bounds the
 page's.  The target: bilinear >= 20 updates/s.
@@ -106,11 +107,13 @@ def browser_rate(page, method, seconds):
     fr = page.evaluate(f"window.viewerStats.frames.slice({start})")
     srv = [f["ms"]["total"] for f in fr]
     pms = [f["page_ms"] for f in fr]
+    transit = [f["transit"] for f in fr]
     page.wait_for_timeout(300)
     return {"rate": painted / dt, "lat_med": float(np.median(lat)) if lat.size else float("nan"),
             "lat_p90": float(np.percentile(lat, 90)) if lat.size else float("nan"),
             "server_ms": float(np.median(srv)) if srv else float("nan"),
-            "page_ms": float(np.median(pms)) if pms else float("nan"), "n": painted, "sends": sends}
+            "page_ms": float(np.median(pms)) if pms else float("nan"), "n": painted, "sends": sends,
+            "transit_ms": float(np.median(transit)) if transit else float("nan")}
 
 
 def main():
@@ -152,11 +155,12 @@ def main():
         srv.terminate()
     base = dict(rows).get("bilinear", {}).get("rate")
     print(f"\n{'method':16s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
-          f"{'server ms':>9s} {'page ms':>7s} {'events/s':>8s} {'in-process/s':>12s} {'page/in-proc':>12s}")
+          f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'events/s':>8s} {'in-process/s':>12s} "
+          f"{'page/in-proc':>12s}")
     for m, r in rows:
         rel = r["rate"] / base if base else float("nan")
         print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
-              f"{r['server_ms']:9.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+              f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 

@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 from core import lens as L
-from correction import source_positions
+from core.errors import UsageError
+from correction import centre_magnification, source_positions, view_at_scale
 from correction.synthetic import ProceduralScene, render_fisheye, smooth_texture
 from harness.runner.sweep import pan_views
 from harness.viewer import session as S
@@ -97,6 +98,20 @@ def test_pan_facing_the_view_is_the_reports_pan_and_an_exact_shift(scene):
         ok = okt & ok0
         assert ok.mean() > 0.9
         assert np.max(np.hypot(xt - x0, yt - y0)[ok]) < 1e-6
+
+
+def test_wide_views_narrow_at_the_same_scale(scene):
+    """Above --max-side a view keeps its output scale and loses field of view (a cube face is refused)."""
+    _, lens, _ = scene
+    for req in ({"scale": 8.0, "fov": 90.0}, {"kind": "equirect", "scale": 4.0},
+                {"kind": "cylindrical", "scale": 6.0, "yaw": 20.0}):
+        wide = S.view_of(lens, req, max_side=100000)[0]
+        v, kind, kw, scale, narrowed = S.view_of(lens, req, max_side=300)
+        assert max(wide.size) > 300 >= max(v.size) > 250 and narrowed, (req, wide.size, v.size)
+        assert abs(centre_magnification(lens, v) / scale - 1) < 0.01
+        assert kw["fov_deg"] < wide.fov_deg and v == view_at_scale(lens, kind, scale, **kw)
+    with pytest.raises(UsageError, match="lower the scale"):
+        S.view_of(lens, {"kind": "cubemap", "scale": 8.0}, max_side=300)
 
 
 def test_cli_measure_matches_the_sweeps_measures(scene):

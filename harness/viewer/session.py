@@ -26,7 +26,7 @@ import numpy as np
 
 from core.errors import UsageError
 from core.geometry import euler_rotation
-from core.views import CUBE_FACES, _ypr_from_R
+from core.views import CUBE_FACES, CylindricalView, _ypr_from_R
 from correction import METHODS, build_map, centre_magnification, correct, magnification, view_at_scale
 from correction.oracle import oracle_correct, oracle_factor
 from harness.cli.correct import classify_input
@@ -158,9 +158,10 @@ def view_kwargs(lens, req: dict) -> tuple[str, dict, float]:
         kw["fov_deg"] = _num(req, "fov", 90.0, 1.0, 179.0)
     else:
         kw["fov_deg"] = _num(req, "fov", lens.fov_deg, 1.0, 360.0)
-        vfov = req.get("vfov")
-        if vfov is not None or kind == "equirect":
-            kw["vfov_deg"] = _num(req, "vfov", lens.fov_deg, 1.0, 360.0 if kind == "equirect" else 179.0)
+        if kind == "equirect":      # harness correct's defaults: the lens's FOV, and the view's own 120 deg
+            kw["vfov_deg"] = _num(req, "vfov", lens.fov_deg, 1.0, 360.0)
+        else:
+            kw["vfov_deg"] = _num(req, "vfov", CylindricalView.vfov_deg, 1.0, 179.0)
     return kind, kw, scale
 
 
