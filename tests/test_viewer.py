@@ -79,6 +79,31 @@ def test_bad_input_is_one_line_and_exit_2(scene, tmp_path):
         assert len(lines) == 1 and text in lines[0] and "Traceback" not in r.stderr, r.stderr
 
 
+def test_sources_folder_glob_and_16_bit(scene, tmp_path):
+    """A folder and a glob of frames in natural order; 16-bit frames shown as their top 8 bits."""
+    d, lens, img = scene
+    for k in (10, 2, 1):
+        cv2.imwrite(str(tmp_path / f"f{k}.png"), (np.roll(img, k, axis=0).astype(np.uint16) * 257))
+    for spec in (str(tmp_path), str(tmp_path / "f*.png")):
+        src = S.Source(spec, lens)
+        assert src.kind == "images" and src.n_frames == 3
+        f = src.frame(2)
+        assert f.dtype == np.uint16 and np.array_equal(f, np.roll(img, 10, axis=0).astype(np.uint16) * 257)
+        assert np.array_equal(S.to_wire(f), cv2.cvtColor(np.roll(img, 10, axis=0), cv2.COLOR_BGR2RGB))
+    with pytest.raises(UsageError, match="outside 0..2"):
+        src.frame(3)
+
+
+@pytest.mark.slow
+def test_scene_name_is_rendered_through_the_lens(tmp_path):
+    """A scene name (not a path) is rendered once through the lens (Mitsuba; slow tier)."""
+    lens = L.preset("equisolid", image_size=(96, 96))
+    L.save(lens, tmp_path / "lens.json")
+    r = _cli("view", "room", "--model", str(tmp_path / "lens.json"), "--spp", "4", "--measure", "--scale", "0.5")
+    out = json.loads(r.stdout)
+    assert out["measures"]["seen"] > 0.9 and abs(out["measures"]["scale_centre"] - 0.5) < 0.03
+
+
 def test_pan_facing_the_view_is_the_reports_pan_and_an_exact_shift(scene):
     """On the axis the viewer's flicker pan is the report's (``pan_views``); turned anywhere, frame t still
     samples at column u what frame 0 samples at u + t/N (the measure's premise), to float64 accuracy."""
