@@ -160,7 +160,8 @@ def main():
     for m, r in rows:
         rel = r["rate"] / base if base else float("nan")
         print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
-              f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+              f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} "
+              f"{r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
