@@ -139,6 +139,18 @@ def test_wide_views_narrow_at_the_same_scale(scene):
         S.view_of(lens, {"kind": "cubemap", "scale": 8.0}, max_side=300)
 
 
+def test_aim_at_a_fisheye_pixel(scene):
+    """A click on the fisheye frame turns the view's centre onto that pixel (through the lens both ways)."""
+    _, lens, _ = scene
+    for x, y in ((80.0, 79.5), (120.0, 40.0), (20.0, 100.0), (150.0, 79.5)):
+        yaw, pitch = S.aim_at(lens, x, y)
+        v = S.view_of(lens, {"yaw": yaw, "pitch": pitch, "scale": 1.0, "fov": 30.0})[0]
+        sx, sy, ok = source_positions(lens, v, np.array([v.centre[0]]), np.array([v.centre[1]]))
+        assert ok[0] and math.hypot(sx[0] - x, sy[0] - y) < 1e-6, (x, y, sx, sy)
+    with pytest.raises(UsageError, match="outside the lens's image circle"):
+        S.aim_at(lens, 0.0, 0.0)
+
+
 def test_cli_measure_matches_the_sweeps_measures(scene):
     """``view --measure`` prints the measures of the functions the page uses; its mosaic index is the metric's
     own on the map's cells (nearest at 4x: well above bilinear's)."""
@@ -274,6 +286,14 @@ def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
         f = _shown(page, ("F", "F_oracle", "ratio"))
         assert float(f["F"]) == cli["flicker"]["F"] and float(f["ratio"]) == cli["flicker"]["ratio"]
         assert seen_progress > 0
+
+        box = page.locator("#srcFrame").bounding_box()        # a click on the fisheye frame aims there
+        k = box["width"] / SIZE
+        page.mouse.click(box["x"] + 120.5 * k, box["y"] + 60.5 * k)
+        h = _wait_frame(page, f"h.seq > {h['seq']} && h.view.yaw > 1")
+        c = S.view_of(lens, {"yaw": h["view"]["yaw"], "pitch": h["view"]["pitch"], "fov": 30.0})[0]
+        sx, sy, ok = source_positions(lens, c, np.array([c.centre[0]]), np.array([c.centre[1]]))
+        assert ok[0] and math.hypot(sx[0] - 120.0, sy[0] - 60.0) < 1.5 / k   # the pixel; clientX, Y whole CSS px
         assert not errors, errors
     finally:
         page.close()

@@ -114,6 +114,12 @@ class Viewer:
         return head, bufs, (img, view, scale, methods[0], outs[0])
 
 
+def _line(e) -> str:
+    """One readable line for the page: a user error as it is, anything else with its type."""
+    text = str(e).strip().splitlines()[-1] if str(e).strip() else ""
+    return text if isinstance(e, USER_ERRORS) else f"{type(e).__name__}: {text}"
+
+
 def _ch(a):
     return 1 if a.ndim == 2 else int(a.shape[2])
 
@@ -184,6 +190,13 @@ class Connection:
                 if t == "view":
                     self.latest = d
                     self.wake.set()
+                elif t == "aim_at":       # a click on the fisheye frame: the lens gives the direction
+                    try:
+                        yaw, pitch = S.aim_at(self.v.lens, d.get("x"), d.get("y"))
+                    except (USER_ERRORS + (TypeError, ValueError)) as e:
+                        await self.send_json({"type": "error", "message": _line(e)})
+                    else:
+                        await self.send_json({"type": "aim", "yaw": yaw, "pitch": pitch})
                 elif t == "ack":
                     self.acked.set()
                 elif t == "flicker":
@@ -206,9 +219,8 @@ class Connection:
             except USER_ERRORS as e:
                 await self.send_json({"type": "error", "seq": req.get("seq"), "message": str(e)})
                 continue
-            except (ValueError, MemoryError, OSError) as e:   # a bad frame or a view too big: the page is told
-                await self.send_json({"type": "error", "seq": req.get("seq"),
-                                      "message": f"{type(e).__name__}: {e}"})
+            except Exception as e:  # noqa: BLE001 - whatever fails, the page is told and the server goes on
+                await self.send_json({"type": "error", "seq": req.get("seq"), "message": _line(e)})
                 continue
             if "source" in head:
                 self.sent_frame = head["frame"]
@@ -236,8 +248,8 @@ class Connection:
         img, view, scale, method, out, frame = self.last
         try:
             d = await asyncio.to_thread(S.measures, img, self.v.lens, view, method, out)
-        except USER_ERRORS as e:
-            await self.send_json({"type": "error", "message": str(e)})
+        except Exception as e:  # noqa: BLE001
+            await self.send_json({"type": "error", "message": f"measures: {_line(e)}"})
             return
         await self.send_json({"type": "measures", "seq": seq, "frame": frame, **d})
 
@@ -264,8 +276,8 @@ class Connection:
             try:
                 r = await asyncio.to_thread(S.pan_flicker, img, self.v.lens, view, scale, method, progress,
                                             stop.is_set)
-            except USER_ERRORS as e:
-                await self.send_json({"type": "flicker", "state": "error", "message": str(e)})
+            except Exception as e:  # noqa: BLE001
+                await self.send_json({"type": "flicker", "state": "error", "message": _line(e)})
                 return
             if r is None or stop.is_set():
                 await self.send_json({"type": "flicker", "state": "cancelled"})

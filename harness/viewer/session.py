@@ -201,6 +201,19 @@ def view_of(lens, req: dict, max_side: int = MAX_SIDE):
     return v, kind, kw, scale, narrowed
 
 
+def aim_at(lens, x: float, y: float) -> tuple[float, float]:
+    """``(yaw, pitch)`` in degrees that turn a view's centre onto fisheye pixel ``(x, y)`` (the lens's ray there).
+
+    A view's axis is ``R e_z = (cos p sin y, -sin p, cos p cos y)`` (``core.views``); UsageError where the
+    pixel has no ray (outside the image circle)."""
+    d, ok = lens.unproject(np.array([[float(x), float(y)]]))
+    if not bool(np.asarray(ok).ravel()[0]) or not np.all(np.isfinite(d)):
+        raise UsageError(f"pixel ({x:.0f}, {y:.0f}) is outside the lens's image circle")
+    d = np.asarray(d, np.float64).reshape(3)
+    d = d / np.linalg.norm(d)
+    return math.degrees(math.atan2(d[0], d[2])), math.degrees(math.asin(max(-1.0, min(1.0, -d[1]))))
+
+
 def correct_args(kind, kw, scale, method) -> list[str]:
     """``python -m harness correct`` arguments that make the same view with the same method."""
     a = ["--view", kind, "--scale", repr(float(scale)), "--interp", method,
@@ -487,6 +500,6 @@ def uncertainty_overlay(lens, unc: dict | None) -> dict | None:
     return out
 
 
-__all__ = ["Source", "view_of", "view_kwargs", "correct_args", "measures", "pan_flicker", "pan_views_facing",
+__all__ = ["Source", "view_of", "aim_at", "view_kwargs", "correct_args", "measures", "pan_flicker", "pan_views_facing",
            "heat_overlay", "footprint", "image_circle", "load_uncertainty", "uncertainty_overlay", "METHODS",
            "KINDS", "MAX_SIDE", "SCALE_RANGE"]

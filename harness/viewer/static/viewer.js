@@ -73,6 +73,9 @@ function onJson(d) {
     }
     kindDefaults(state.kind);
     send();
+  } else if (d.type === "aim") {
+    state.yaw = d.yaw; state.pitch = d.pitch;
+    send();
   } else if (d.type === "error") {
     stats.errors += 1;
     showError(d.message);
@@ -290,6 +293,15 @@ $("outStage").addEventListener("wheel", (e) => {
   if (state.vfov !== null) state.vfov = Math.max(1, Math.min(state.kind === "equirect" ? 360 : 179, state.vfov * f));
   send();
 }, {passive: false});
+
+// a click on the fisheye frame aims the view there (the server asks the lens for the direction)
+$("srcStage").addEventListener("click", (e) => {
+  const r = $("srcFrame").getBoundingClientRect();
+  if (!r.width || !ws) return;
+  const k = srcFactor * r.width / $("src").width;            // CSS px per source px
+  const x = (e.clientX - r.left) / k - 0.5, y = (e.clientY - r.top) / k - 0.5;
+  ws.send(JSON.stringify({type: "aim_at", x, y}));
+});
 
 // -- controls ------------------------------------------------------------------------------------------
 $("kind").onchange = () => { state.kind = $("kind").value; kindDefaults(state.kind); send(); };
