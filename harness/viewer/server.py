@@ -159,7 +159,7 @@ class Connection:
         self.wake = asyncio.Event()
         self.send_lock = asyncio.Lock()
         self.sent_frame = None
-        self.last = None            # (img, view, scale, method, out) of the last frame sent
+        self.last = None            # (img, view, scale, method, out, frame) of the last frame sent
         self.render_count = 0
         self.measure_task = None
         self.flicker_cancel = None

@@ -83,7 +83,7 @@ class Source:
             self.n_frames = len(self.items)
         self._last = (None, None)
         first = self.frame(0)
-        from_prepare_check(first, lens)
+        check_frame(first, lens)
 
     @property
     def name(self):
@@ -118,7 +118,7 @@ class Source:
         return {"kind": self.kind, "name": self.name, "frames": self.n_frames, "fps": self.fps}
 
 
-def from_prepare_check(img, lens):
+def check_frame(img, lens):
     """Refuse, in one line, a frame the lens is not for (``correction.prepare_image``'s check)."""
     h, w = img.shape[:2]
     if (w, h) != tuple(lens.image_size):

@@ -103,6 +103,7 @@ function showMeasures(d) {
   $("m_size").textContent = `${d.width}×${d.height} px, ${(100 * d.seen).toFixed(1)} % seen`;
   $("measures").dataset.method = d.method;
   $("measures").dataset.seq = String(d.seq);
+  $("measures").classList.toggle("stale", !stats.lastHead || stats.lastHead.seq !== d.seq);
 }
 
 function showFlicker(d) {
@@ -179,6 +180,7 @@ function onFrame(data) {
   const v = head.view;
   const changed = !lastView || JSON.stringify(lastView) !== JSON.stringify(v);
   if (changed) clearFlicker();
+  $("measures").classList.toggle("stale", $("measures").dataset.seq !== String(head.seq));
   lastView = v;
   drawSource();
   swipe();
