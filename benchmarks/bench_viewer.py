@@ -8,7 +8,8 @@ builds a new map.  Printed per method: painted updates per second from the
 first drag step to the paint of the last view asked for, the ratio to bilinear, the time from the pointer event to the
 frame that shows it (median, 90th percentile), the server's time per update
 (map, correction, packing), the message's time from the server's send to the
-page (both clocks are this machine's), the page's (unpacking and putImageData),
+page (both clocks are this machine's), the page's (unpacking and putImageData), the
+same server's rate to a Python WebSocket client (no browser),
 and, side by side, the same update (``build_map`` + ``correct`` for a new
 yaw) in this process without server or browser, whose rate bounds the
 page's.  The target: bilinear >= 20 updates/s.
@@ -18,6 +19,7 @@ page's.  The target: bilinear >= 20 updates/s.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -86,6 +88,25 @@ def in_process(img, lens, scale, method, seconds):
     return n / (time.perf_counter() - t0)
 
 
+def client_rate(url, scale, method, seconds):
+    """Updates per second of the same server driven by a Python WebSocket client (no browser): each view
+    turned, its frame received, acked."""
+    from websockets.sync.client import connect
+
+    host = url.split("//")[1].rstrip("/")
+    with connect(f"ws://{host}/ws", max_size=None, compression=None, origin=f"http://{host}") as ws:
+        ws.recv()
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds or n < 2:
+            ws.send(json.dumps({"type": "view", "scale": scale, "fov": 90.0, "yaw": -30.0 + 0.0137 * n,
+                                "method": method, "seq": n, "measures": False}))
+            while not isinstance(ws.recv(), bytes):
+                pass
+            ws.send(json.dumps({"type": "ack"}))
+            n += 1
+        return n / (time.perf_counter() - t0)
+
+
 def browser_rate(page, method, seconds):
     page.evaluate(f"window.viewerState.method = {method!r}; window.viewerSend();")
     page.wait_for_function(f"window.viewerStats.lastHead && window.viewerStats.lastHead.panes[0].method === "
@@ -145,6 +166,7 @@ def main():
             page.evaluate(f"window.viewerState.scale = {scale!r}; window.viewerSend();")
             for m in methods:
                 r = browser_rate(page, m, a.seconds)
+                r["client"] = client_rate(url, scale, m, min(a.seconds, 2.0))
                 r["inproc"] = in_process(img, lens, scale, m, min(a.seconds, 2.0))
                 rows.append((m, r))
                 print(f"  {m:16s} {r['rate']:6.1f} updates/s", flush=True)
@@ -155,13 +177,13 @@ def main():
         srv.terminate()
     base = dict(rows).get("bilinear", {}).get("rate")
     print(f"\n{'method':16s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
-          f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'events/s':>8s} {'in-process/s':>12s} "
-          f"{'page/in-proc':>12s}")
+          f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'events/s':>8s} {'py-client/s':>11s} "
+          f"{'in-process/s':>12s} {'page/in-proc':>12s}")
     for m, r in rows:
         rel = r["rate"] / base if base else float("nan")
         print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
               f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} "
-              f"{r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+              f"{r['client']:11.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
