@@ -314,7 +314,7 @@ $("methodB").onchange = () => { state.methodB = $("methodB").value; send(); };
 $("ab").onchange = () => { state.ab = $("ab").checked; send(); };
 $("heat").onchange = () => { state.heat = $("heat").checked; send(); };
 $("unc").onchange = () => drawSource();
-$("native").onchange = () => send();
+$("native").onchange = refit;
 $("swipe").oninput = swipe;
 $("reset").onclick = () => { state.yaw = state.pitch = state.roll = 0; kindDefaults(state.kind); send(); };
 $("flicker").onclick = () => { if (ws) ws.send(JSON.stringify({type: "flicker"})); };
@@ -339,6 +339,11 @@ function advance() {
     send();
   }, wait);
 }
-window.addEventListener("resize", () => { if (lastView) send(); });
+function refit() {
+  if (!lastView) return;
+  fit($("outStage"), $("outFrame"), $("outA").width, $("outA").height, $("native").checked);
+  fit($("srcStage"), $("srcFrame"), $("src").width, $("src").height, false);
+}
+window.addEventListener("resize", refit);
 scaleFromSlider();
 connect();
