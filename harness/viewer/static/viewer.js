@@ -150,6 +150,10 @@ function fit(stage, frame, w, h, native) {
   if (!native) k = Math.min(stage.clientWidth / w, stage.clientHeight / h);
   frame.style.width = `${w * k}px`;
   frame.style.height = `${h * k}px`;
+  // enlarged: each pixel a sharp block; reduced: the browser's smooth scaling (its own resampling, not the
+  // method's: "1:1 pixels" shows every pixel as computed)
+  for (const c of frame.querySelectorAll("canvas")) c.style.imageRendering = k >= 1 ? "pixelated" : "auto";
+  frame.dataset.zoom = String(k);
   return k;
 }
 
@@ -174,7 +178,7 @@ function onFrame(data) {
     put($("src"), data, at(head.source.buf), head.source.w, head.source.h, head.source.ch);
     srcFactor = head.source.factor;
   }
-  fit($("outStage"), $("outFrame"), a.w, a.h, $("native").checked);
+  const zoom = fit($("outStage"), $("outFrame"), a.w, a.h, $("native").checked);
   fit($("srcStage"), $("srcFrame"), $("src").width, $("src").height, false);
   footprint = head.footprint;
   const v = head.view;
@@ -185,7 +189,9 @@ function onFrame(data) {
   drawSource();
   swipe();
   $("paneLabel").textContent = head.panes.map((p, i) => `${i ? "B" : "A"}: ${p.method}`).join(" | ") +
-    ` · ${v.width}×${v.height} px` + (v.narrowed ? ` (field of view narrowed to ${v.fov_deg.toFixed(1)}° ` +
+    ` · ${v.width}×${v.height} px` +
+    (zoom < 1 ? ` shown at ${Math.round(100 * zoom)} % (1:1 pixels: as computed)` : "") +
+    (v.narrowed ? ` (field of view narrowed to ${v.fov_deg.toFixed(1)}° ` +
     `to stay within ${hello.max_side} px)` : "");
   $("aim").textContent = `yaw ${v.yaw.toFixed(1)}° pitch ${v.pitch.toFixed(1)}°` +
     (v.roll !== undefined ? ` roll ${v.roll.toFixed(1)}°` : "") +
