@@ -39,7 +39,7 @@ from correction import METHODS, build_map, correct, view_at_scale  # noqa: E402
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+        "--disable-background-networking", "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage"]
 SIZE = 1024
 #: the drag: pointer events dispatched in the page every 8 ms (125 Hz, a mouse's rate) on the corrected pane;
 #: Playwright's own mouse waits for the browser to acknowledge each event, which under load paces the drag

@@ -34,7 +34,8 @@ from .conftest import ROOT
 CHROMIUM = "/usr/bin/chromium"
 #: the launch flags for a sandbox-less container (no GPU, no network services of the browser's own)
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--disable-dev-shm-usage"]
 #: where the README's screenshot is written when FISHEYE_VIEWER_SCREENSHOT=1
 SCREENSHOT = ROOT / "docs" / "viewer.png"
 SIZE = 160
