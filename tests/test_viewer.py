@@ -4,7 +4,7 @@ The browser tests drive Debian's Chromium (``/usr/bin/chromium``, installed
 by ``make setup``) through Playwright for Python, against the server started
 as a user would start it.  They check that the painted frame is what
 ``harness correct`` writes for the same view (PSNR >= 40 dB; in fact equal,
-the frames travel as raw RGBA) and that the measures shown are those
+the frames travel as raw RGB) and that the measures shown are those
 ``harness view --measure`` prints.  Small images (160^2), few page loads.
 """
 from __future__ import annotations
@@ -267,7 +267,7 @@ def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
         assert ref.shape == painted.shape[:2] + (3,)
         p = psnr(painted[..., :3].astype(np.float64) / 255, ref.astype(np.float64) / 255)
         assert p >= 40.0 or not math.isfinite(p), p
-        assert np.array_equal(painted[..., :3], ref)       # raw RGBA on the wire: equal, not only close
+        assert np.array_equal(painted[..., :3], ref)       # raw RGB on the wire: equal, not only close
 
         args = h["cli"][h["cli"].index("--view"):]
         cli = json.loads(_cli("view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--measure",

@@ -227,26 +227,10 @@ def correct_args(kind, kw, scale, method) -> list[str]:
 
 
 # -- drawing helpers ------------------------------------------------------------------------------------
-def to_display(img) -> np.ndarray:
-    """An image as 8-bit RGBA for the page (uint16 >> 8, float clipped to [0, 1])."""
-    a = np.asarray(img)
-    if a.dtype == np.uint16:
-        a = (a >> 8).astype(np.uint8)
-    elif a.dtype != np.uint8:
-        a = np.clip(np.rint(np.asarray(a, np.float32) * 255.0), 0, 255).astype(np.uint8)
-    if a.ndim == 2:
-        return cv2.cvtColor(a, cv2.COLOR_GRAY2RGBA)
-    if a.shape[2] == 3:
-        return cv2.cvtColor(a, cv2.COLOR_BGR2RGBA)
-    if a.shape[2] == 4:
-        return cv2.cvtColor(a, cv2.COLOR_BGRA2RGBA)
-    return cv2.cvtColor(a[..., 0], cv2.COLOR_GRAY2RGBA)
-
-
 def to_wire(img) -> np.ndarray:
     """An image as the page receives it: 8-bit RGB, or one channel for grey (the page adds the alpha).
 
-    The same 8 bits as :func:`to_display`, a quarter (RGB) or three quarters (grey) fewer bytes to send."""
+    uint16 keeps its top 8 bits, float is clipped to [0, 1] and rounded; the alpha of BGRA is dropped."""
     a = np.asarray(img)
     if a.dtype == np.uint16:
         a = (a >> 8).astype(np.uint8)
@@ -359,7 +343,7 @@ def measures(img, lens, view, method: str, out=None) -> dict:
     mag = magnification(lens, view)
     if out is None:
         out, _ = correct(img, lens, view, method)
-    shown = to_display(out)[..., :3].astype(np.float64) / 255.0
+    shown = to_wire(out).astype(np.float64) / 255.0
     mos = mosaic_details(shown, (m.map_x, m.map_y), mag, m.valid)
     ok = m.valid & np.isfinite(mag)
     mv = mag[ok]
