@@ -14,6 +14,7 @@ import math
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 
@@ -73,11 +74,17 @@ def test_bad_input_is_one_line_and_exit_2(scene, tmp_path):
              (["view", str(tmp_path / "wrong.png"), "--model", str(d / "lens.json")], "70x50"),
              (["view", str(tmp_path / "broken.mp4"), "--model", str(d / "lens.json")], "cannot open video"),
              (["view", str(tmp_path / "missing.png"), "--model", str(d / "lens.json")], "input not found")]
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen(1)
+    cases.append((["view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--port",
+                   str(busy.getsockname()[1])], "cannot listen on 127.0.0.1"))
     for args, text in cases:
         r = _cli(*args, check=False)
         assert r.returncode == 2, (args, r.stderr)
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and text in lines[0] and "Traceback" not in r.stderr, r.stderr
+    busy.close()
 
 
 def test_sources_folder_glob_and_16_bit(scene, tmp_path):
