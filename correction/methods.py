@@ -5,8 +5,12 @@ Methods (:data:`METHODS`):
 * ``nearest``, ``bilinear`` (the paper's), ``bicubic``, ``lanczos4`` — one
   ``cv2.remap`` with the float32 map, ``BORDER_CONSTANT`` with the fill
   value (so invalid pixels, whose map holds ``INVALID``, come out as the
-  fill, and valid pixels within half a pixel of the source border blend
-  towards it, exactly as ``cv2.remap`` does).
+  fill); the few valid pixels whose kernel reaches past the frame (within
+  0, 0, 1 and 3 px of its outer pixel centres) are resampled again with
+  the frame's edge pixels repeated past it (``BORDER_REPLICATE``, compact
+  maps), so no valid pixel reads the fill.  Every method keeps that rule:
+  a constant image comes out as the constant at every valid pixel
+  (tests/test_edges.py).
 * ``nearest_fixed``, ``bilinear_fixed``, ``bicubic_fixed``,
   ``lanczos4_fixed`` — the same with fixed-point maps
   (``cv2.convertMaps(..., CV_16SC2)``: positions quantised to 1/32 px, what
@@ -134,14 +138,74 @@ def _border(fill, nch):
     return tuple(float(x) for x in f) + (0.0,) * (4 - f.size)
 
 
-def _remap(img, mx, my, interp, border):
-    """cv2.remap with a constant border; 2- and >4-channel images one channel at a time."""
+def _remap(img, mx, my, interp, border, mode=cv2.BORDER_CONSTANT):
+    """cv2.remap with a constant (or ``mode``) border; 2- and >4-channel images one channel at a time.
+
+    ``mx`` may be a CV_16SC2 table with ``my`` its CV_16UC1 table or None (fixed-point maps).
+    """
     nch = 1 if img.ndim == 2 else img.shape[2]
     if nch in (1, 3, 4):
-        return cv2.remap(img, mx, my, interp, borderMode=cv2.BORDER_CONSTANT, borderValue=border)
-    chans = [cv2.remap(np.ascontiguousarray(img[..., c]), mx, my, interp, borderMode=cv2.BORDER_CONSTANT,
+        return cv2.remap(img, mx, my, interp, borderMode=mode, borderValue=border)
+    chans = [cv2.remap(np.ascontiguousarray(img[..., c]), mx, my, interp, borderMode=mode,
                        borderValue=_channel_border(border, c)) for c in range(nch)]
     return np.stack(chans, -1)
+
+
+#: how far (source px) past the pixel its position falls in each cv2 kernel reads: a valid pixel whose
+#: position lies within this of the frame's outer pixel centres would read the fill beyond the frame
+_REACH = {cv2.INTER_NEAREST: 0, cv2.INTER_LINEAR: 0, cv2.INTER_CUBIC: 1, cv2.INTER_LANCZOS4: 3}
+
+
+def _edge_plan(m: Map, mx, my, interp, fixed=False, tag="map"):
+    """The valid pixels of map ``mx, my`` whose ``interp`` kernel reaches past the frame (cached in ``m``).
+
+    Returns None when there are none (a view inside the frame), else ``(idx, ex, ey)``: their flat
+    indices and their positions as compact ``(rows, _ROW)`` maps (:data:`INVALID` padding), or the
+    fixed-point tables of those (``fixed``: the same 1/32-px rounding as :func:`fixed_maps`).
+    """
+    key = ("edges", tag, int(interp), bool(fixed))
+    if key in m.extras:
+        return m.extras[key]
+    w, h = m.lens_size
+    r = _REACH[interp] + 1.0 / 16            # 1/16: a position that rounds onto the 1/32 grid past it
+    with np.errstate(invalid="ignore"):
+        near = m.valid & (mx != INVALID) & ((mx < r) | (mx > w - 1 - r) | (my < r) | (my > h - 1 - r))
+    idx = np.flatnonzero(near)
+    plan = None
+    if idx.size:
+        n_pad = -(-idx.size // _ROW) * _ROW
+        ex = np.full(n_pad, INVALID, np.float32)
+        ey = np.full(n_pad, INVALID, np.float32)
+        ex[:idx.size] = mx.reshape(-1)[idx]
+        ey[:idx.size] = my.reshape(-1)[idx]
+        ex, ey = ex.reshape(-1, _ROW), ey.reshape(-1, _ROW)
+        if fixed:
+            ex, ey = cv2.convertMaps(ex, ey, cv2.CV_16SC2, nninterpolation=interp == cv2.INTER_NEAREST)
+            ey = ey if ey is not None and ey.size else None
+        plan = (idx, ex, ey)
+    m.extras[key] = plan
+    return plan
+
+
+def _fix_edges(out, img, edges, interp, border):
+    """Resample ``edges`` (:func:`_edge_plan`) with the frame's edge pixels repeated past it, into ``out``."""
+    if edges is None:
+        return out
+    idx, ex, ey = edges
+    vals = _remap(img, ex, ey, interp, border, cv2.BORDER_REPLICATE)
+    nch = 1 if out.ndim == 2 else out.shape[2]
+    out.reshape(-1, nch)[idx] = vals.reshape(-1, nch)[:idx.size]
+    return out
+
+
+def _cv_method(img, m: Map, interp, border, mx=None, my=None, tag="map"):
+    """One ``cv2.remap`` of ``img`` through ``m`` (or through ``mx, my``: a map of ``m``'s shape with some
+    pixels :data:`INVALID`) with a constant border, valid pixels near the frame's edge redone with the
+    edge repeated: no valid pixel reads the fill."""
+    if mx is None:
+        mx, my = m.map_x, m.map_y
+    out = _remap(img, mx, my, interp, border)
+    return _fix_edges(out, img, _edge_plan(m, mx, my, interp, tag=tag), interp, border)
 
 
 def _channel_border(border, c):
@@ -166,12 +230,8 @@ def fixed_maps(m: Map, nearest: bool = False):
 
 def _apply_fixed(img, m, interp, border):
     m1, m2 = fixed_maps(m, interp == cv2.INTER_NEAREST)
-    nch = 1 if img.ndim == 2 else img.shape[2]
-    args = (m1, m2) if m2 is not None else (m1, None)
-    if nch in (1, 3, 4):
-        return cv2.remap(img, *args, interp, borderMode=cv2.BORDER_CONSTANT, borderValue=border)
-    return np.stack([cv2.remap(np.ascontiguousarray(img[..., c]), *args, interp, borderMode=cv2.BORDER_CONSTANT,
-                               borderValue=_channel_border(border, c)) for c in range(nch)], -1)
+    out = _remap(img, m1, m2, interp, border)
+    return _fix_edges(out, img, _edge_plan(m, m.map_x, m.map_y, interp, fixed=True), interp, border)
 
 
 def footprint(m: Map) -> np.ndarray:
@@ -224,11 +284,13 @@ def _levels(rho, lod_bias, valid, src_size):
 def _trilinear_maps(x, y, L, valid, tiles, K):
     """Atlas maps of the two levels around ``L`` for source positions ``x, y`` (float32 maps) and their weights.
 
-    Returns ``(ax0, ay0, ax1, ay1, w0, w1)`` float32; level k's pixel i sits at source ``2**k * i``.
-    In float32 over row blocks on the map's threads: each entry is one
-    correctly rounded sum of the tile origin (an integer) and an exact
-    quantity (a float32 position times a power of two, clipped to
-    half-integers), as the float64 sum rounded to float32.
+    Returns ``(ax0, ay0, ax1, ay1, w0, w1)`` float32; level k's pixel i sits at source ``2**k * i``,
+    and a position is clipped to the level's first and last pixel centres (``[0, wk - 1]``: the
+    level's edge pixels repeated past it), so a valid pixel never reads the tile's fill frame.  The
+    weights are scaled by :data:`_WSCALE` (see :func:`_blend`).  In float32 over row blocks on the
+    map's threads: each entry is one correctly rounded sum of the tile origin (an integer) and an
+    exact quantity (a float32 position times a power of two, clipped to integers), as the float64
+    sum rounded to float32.
     """
     h, w = x.shape
     ox, oy, wk, hk = (np.array([tl[i] for tl in tiles], np.float32) for i in range(4))
@@ -245,10 +307,10 @@ def _trilinear_maps(x, y, L, valid, tiles, K):
         vb = valid[sl]
         for j, k in enumerate((k0, k0 + 1)):
             s = inv[k]
-            out[2 * j][sl] = np.where(vb, ox[k] + np.clip(x[sl] * s, -0.5, wk[k] - 0.5), bad)
-            out[2 * j + 1][sl] = np.where(vb, oy[k] + np.clip(y[sl] * s, -0.5, hk[k] - 0.5), bad)
-        out[4][sl] = 1.0 - t
-        out[5][sl] = t
+            out[2 * j][sl] = np.where(vb, ox[k] + np.clip(x[sl] * s, 0.0, wk[k] - 1), bad)
+            out[2 * j + 1][sl] = np.where(vb, oy[k] + np.clip(y[sl] * s, 0.0, hk[k] - 1), bad)
+        out[4][sl] = (1.0 - t) * _WSCALE
+        out[5][sl] = t * _WSCALE
 
     parallel(block, range(0, h, rows))
     return tuple(out)
@@ -286,7 +348,7 @@ def mip_plan(m: Map, lod_bias: float = 0.0, sparse: bool | None = None) -> dict:
             idx = np.flatnonzero(blend)
             plan["idx"] = idx
             n_pad = -(-idx.size // _ROW) * _ROW          # cv2.remap wants both sides < 32767: rows of _ROW
-            for k, pad_value in (("ax1", INVALID), ("ay1", INVALID), ("w0", 1.0), ("w1", 0.0)):
+            for k, pad_value in (("ax1", INVALID), ("ay1", INVALID), ("w0", _WSCALE), ("w1", 0.0)):
                 a = np.full(n_pad, pad_value, np.float32)
                 a[:idx.size] = plan[k].reshape(-1)[idx]
                 plan[k] = a.reshape(-1, _ROW)
@@ -332,10 +394,17 @@ def aniso_taps(m: Map, max_taps: int = 8) -> int:
 def aniso_plan(m: Map, lod_bias: float = 0.0, taps: int | None = None) -> dict:
     """Sampling plan of ``aniso`` (cached per ``lod_bias`` and tap count); see :func:`_apply_aniso`.
 
-    Per pixel and for both levels around ``L``: the atlas position of the
-    footprint centre ``b`` and the step ``d`` such that tap ``c`` (in
-    ``[-0.5, 0.5]``) samples ``b + c d``; the atlas frame (``pad``) is wide
-    enough that no tap leaves its tile's frame, so taps need no clipping.
+    Per pixel and for each level it reads (the two around ``L``; level 0
+    alone where no pixel needs a coarser one): the atlas position of the
+    footprint centre ``b`` (clipped to the level's first and last pixel
+    centres) and the step ``d`` such that tap ``c`` (in ``[-0.5, 0.5]``)
+    samples ``b + c d``.  The atlas frame (``pad``) is wide enough that no
+    tap leaves its tile's frame, so taps need no clipping, except at the
+    pixels some tap of which would leave the tile itself (near the frame's
+    edge): ``edge`` lists those, with every tap clipped to its level's pixel
+    centres (compact maps), and they are redone.  ``bilinear``: True where
+    every tap coincides and no pixel needs a coarser level (a magnified
+    map): ``aniso`` is then ``bilinear``.
     """
     n = aniso_taps(m) if taps is None else int(taps)
     if n < 1:
@@ -346,42 +415,85 @@ def aniso_plan(m: Map, lod_bias: float = 0.0, taps: int | None = None) -> dict:
     s1, s2, e1 = (a.astype(np.float64) for a in ellipse(m))
     rho = np.fmax(s2, s1 / n)
     L, K = _levels(rho, lod_bias, m.valid, m.lens_size)
-    plan = {"K": K, "n": n}
+    valid = m.valid
+    # the taps spread over what their own filter does not cover: at least one source px (bilinear's
+    # support at level 0), so a footprint under one source px along its major axis needs no spread
+    with np.errstate(invalid="ignore"):
+        span = np.where(valid & np.isfinite(s1 - rho), np.maximum(s1 - np.fmax(rho, 1.0), 0.0), 0.0)
+    plan = {"K": K, "n": n, "bilinear": K == 0 and not np.any(span > 0)}
+    if plan["bilinear"]:
+        m.extras[key] = plan
+        return plan
+    pad = int(math.ceil(n * 2.0 ** max(0.0, -lod_bias))) + 2
+    tiles, size = _atlas_layout(*m.lens_size, K, pad)
+    L = np.clip(L, 0.0, K)
+    k0 = np.minimum(np.floor(L), max(K - 1, 0)).astype(np.int32)
+    levels = (k0, k0 + 1) if K else (k0,)
+    span = np.minimum(span, 2.0 * (pad - 2) * np.exp2(k0))     # taps stay inside the frame
+    e1 = np.where(np.isfinite(e1), e1, 0.0)
+    ox, oy, wk, hk = (np.array([tl[i] for tl in tiles], np.float64) for i in range(4))
+    x = m.map_x.astype(np.float64)
+    y = m.map_y.astype(np.float64)
+    edge = np.zeros(m.shape, bool)
+    parts = []
+    for j, k in enumerate(levels):
+        sc = np.exp2(-k.astype(np.float64))
+        cx = np.clip(x * sc, 0.0, wk[k] - 1)
+        cy = np.clip(y * sc, 0.0, hk[k] - 1)
+        dx = span * e1[..., 0] * sc
+        dy = span * e1[..., 1] * sc
+        edge |= valid & ((cx - 0.5 * np.abs(dx) < 0) | (cx + 0.5 * np.abs(dx) > wk[k] - 1)
+                         | (cy - 0.5 * np.abs(dy) < 0) | (cy + 0.5 * np.abs(dy) > hk[k] - 1))
+        plan[f"bx{j}"] = np.where(valid, ox[k] + cx, INVALID).astype(np.float32)
+        plan[f"by{j}"] = np.where(valid, oy[k] + cy, INVALID).astype(np.float32)
+        plan[f"dx{j}"] = np.where(valid, dx, 0.0).astype(np.float32)
+        plan[f"dy{j}"] = np.where(valid, dy, 0.0).astype(np.float32)
+        parts.append((k, cx, cy, dx, dy))
     if K:
-        pad = int(math.ceil(n * 2.0 ** max(0.0, -lod_bias))) + 2
-        tiles, size = _atlas_layout(*m.lens_size, K, pad)
-        L = np.clip(L, 0.0, K)
-        k0 = np.minimum(np.floor(L), K - 1).astype(np.int32)
-        t = (L - k0).astype(np.float32)
-        span = np.where(np.isfinite(s1 - rho), np.maximum(s1 - rho, 0.0), 0.0)
-        span = np.minimum(span, 2.0 * (pad - 2) * np.exp2(k0))     # taps stay inside the frame
-        e1 = np.where(np.isfinite(e1), e1, 0.0)
-        ox, oy, wk, hk = (np.array([tl[i] for tl in tiles], np.float64) for i in range(4))
-        x = m.map_x.astype(np.float64)
-        y = m.map_y.astype(np.float64)
-        for j, k in enumerate((k0, k0 + 1)):
-            sc = np.exp2(-k.astype(np.float64))
-            bx = ox[k] + np.clip(x * sc, -0.5, wk[k] - 0.5)
-            by = oy[k] + np.clip(y * sc, -0.5, hk[k] - 0.5)
-            plan[f"bx{j}"] = np.where(m.valid, bx, INVALID).astype(np.float32)
-            plan[f"by{j}"] = np.where(m.valid, by, INVALID).astype(np.float32)
-            plan[f"dx{j}"] = np.where(m.valid, span * e1[..., 0] * sc, 0.0).astype(np.float32)
-            plan[f"dy{j}"] = np.where(m.valid, span * e1[..., 1] * sc, 0.0).astype(np.float32)
-        plan["w0"] = np.ascontiguousarray(1.0 - t, np.float32)
-        plan["w1"] = np.ascontiguousarray(t, np.float32)
-        plan["tiles"], plan["atlas_size"] = tiles, size
+        t = L - k0
+        plan["w0"] = np.ascontiguousarray((1.0 - t) * _WSCALE, np.float32)
+        plan["w1"] = np.ascontiguousarray(t * _WSCALE, np.float32)
+    idx = np.flatnonzero(edge)
+    if idx.size:
+        n_pad = -(-idx.size // _ROW) * _ROW
+
+        def compact(a, pad_value):
+            out = np.full(n_pad, pad_value, np.float32)
+            out[:idx.size] = a
+            return out.reshape(-1, _ROW)
+
+        tap_maps = []
+        for i in range(n):
+            c = i / (n - 1) - 0.5 if n > 1 else 0.0
+            per_level = []
+            for k, cx, cy, dx, dy in parts:
+                kk = k.ravel()[idx]
+                tx = ox[kk] + np.clip(cx.ravel()[idx] + c * dx.ravel()[idx], 0.0, wk[kk] - 1)
+                ty = oy[kk] + np.clip(cy.ravel()[idx] + c * dy.ravel()[idx], 0.0, hk[kk] - 1)
+                per_level.append((compact(tx, INVALID), compact(ty, INVALID)))
+            tap_maps.append(per_level)
+        weights = ((compact(plan["w0"].ravel()[idx], _WSCALE), compact(plan["w1"].ravel()[idx], 0.0))
+                   if K else None)
+        plan["edge"] = (idx, tap_maps, weights)
+    plan["tiles"], plan["atlas_size"] = tiles, size
     m.extras[key] = plan
     return plan
 
 
+#: the blend weights of mipmap and aniso plans are ``(1 - t, t)`` times this: ``cv2.blendLinear``
+#: divides by ``w0 + w1 + 1e-5``, which biased every blended pixel by -1e-5 relative with unit
+#: weights (0.8 -> 0.799992) and leaves 1e-11 (below float32 rounding) with these
+_WSCALE = np.float32(2.0 ** 20)
+
+
 def _blend(a, b, w0, w1):
-    """Per-pixel ``a w0 + b w1`` in the dtype of ``a``."""
+    """Per-pixel ``(a w0 + b w1) / (w0 + w1)`` in the dtype of ``a`` (weights scaled by :data:`_WSCALE`)."""
     nch = 1 if a.ndim == 2 else a.shape[2]
     if nch in (1, 3, 4) and a.dtype in (np.uint8, np.float32):
         return cv2.blendLinear(a, b, w0, w1)
     if a.ndim == 3:
         w0, w1 = w0[..., None], w1[..., None]
-    out = a.astype(np.float32) * w0 + b.astype(np.float32) * w1
+    out = (a.astype(np.float32) * w0 + b.astype(np.float32) * w1) * np.float32(1.0 / _WSCALE)
     return _cast(out, a.dtype)
 
 
@@ -397,26 +509,47 @@ def _apply_aniso(img, m, border, lod_bias=0.0, taps=None):
 
     Per pixel, with footprint lengths ``s1 >= s2`` (:func:`ellipse`): each tap
     filters ``rho = max(s2, s1 / n)`` (its level ``log2(rho) + lod_bias``),
-    and the ``n`` taps are spread evenly over ``+-(s1 - rho) / 2`` along the
-    major direction, equally weighted, so together they cover the major axis
-    while the minor axis gets the level's own filter.  Where the footprint is
-    isotropic every tap coincides and this is trilinear mip-mapping at
-    ``rho = s1``.
+    and the ``n`` taps are spread evenly over ``+-(s1 - max(rho, 1)) / 2``
+    along the major direction (a tap at level 0 is a bilinear sample, itself
+    one source px wide), equally weighted, so together they cover the major
+    axis while the minor axis gets the level's own filter; this holds where
+    no pixel needs a coarser level too (a map squeezed along one direction
+    only).  Where the footprint is isotropic every tap coincides and this is
+    trilinear mip-mapping at ``rho = s1``.  A tap never reads past the
+    frame: near its edge the taps are clipped to the level's edge pixels.
     """
     plan = aniso_plan(m, lod_bias, taps)
-    if plan["K"] == 0:
-        return _remap(img, m.map_x, m.map_y, cv2.INTER_LINEAR, border)
+    if plan["bilinear"]:
+        return _cv_method(img, m, cv2.INTER_LINEAR, border)
     n = plan["n"]
+    two = "bx1" in plan
     atlas = build_atlas(img, plan["tiles"], plan["atlas_size"], border)
+
+    def tap(ax0, ay0, ax1=None, ay1=None, w0=None, w1=None):
+        s = _remap(atlas, ax0, ay0, cv2.INTER_LINEAR, border)
+        if ax1 is not None:
+            s = _blend(s, _remap(atlas, ax1, ay1, cv2.INTER_LINEAR, border), w0, w1)
+        return s.astype(np.float32)
+
+    def add(acc, s):
+        return s if acc is None else cv2.add(acc, s) if s.ndim == 2 or s.shape[2] <= 4 else acc + s
+
     acc = None
     for i in range(n):
         c = i / (n - 1) - 0.5 if n > 1 else 0.0
-        a = _remap(atlas, cv2.scaleAdd(plan["dx0"], c, plan["bx0"]), cv2.scaleAdd(plan["dy0"], c, plan["by0"]),
-                   cv2.INTER_LINEAR, border)
-        b = _remap(atlas, cv2.scaleAdd(plan["dx1"], c, plan["bx1"]), cv2.scaleAdd(plan["dy1"], c, plan["by1"]),
-                   cv2.INTER_LINEAR, border)
-        s = _blend(a, b, plan["w0"], plan["w1"]).astype(np.float32)
-        acc = s if acc is None else cv2.add(acc, s) if s.ndim == 2 or s.shape[2] <= 4 else acc + s
+        ax0, ay0 = cv2.scaleAdd(plan["dx0"], c, plan["bx0"]), cv2.scaleAdd(plan["dy0"], c, plan["by0"])
+        if two:
+            ax1, ay1 = cv2.scaleAdd(plan["dx1"], c, plan["bx1"]), cv2.scaleAdd(plan["dy1"], c, plan["by1"])
+            acc = add(acc, tap(ax0, ay0, ax1, ay1, plan["w0"], plan["w1"]))
+        else:
+            acc = add(acc, tap(ax0, ay0))
+    if "edge" in plan:                       # the pixels whose taps reach past the frame, taps clipped
+        idx, tap_maps, weights = plan["edge"]
+        e = None
+        for per_level in tap_maps:
+            e = add(e, tap(*per_level[0], *per_level[1], *weights) if two else tap(*per_level[0]))
+        nch = 1 if acc.ndim == 2 else acc.shape[2]
+        acc.reshape(-1, nch)[idx] = e.reshape(-1, nch)[:idx.size]
     return _cast(acc * np.float32(1.0 / n), img.dtype)
 
 
@@ -445,7 +578,7 @@ def build_atlas(img, tiles, size, border):
 def _apply_mipmap(img, m, border, lod_bias=0.0, sparse=None):
     plan = mip_plan(m, lod_bias, sparse)
     if plan["K"] == 0:
-        return _remap(img, m.map_x, m.map_y, cv2.INTER_LINEAR, border)
+        return _cv_method(img, m, cv2.INTER_LINEAR, border)
     atlas = build_atlas(img, plan["tiles"], plan["atlas_size"], border)
     a = _remap(atlas, plan["ax0"], plan["ay0"], cv2.INTER_LINEAR, border)
     b = _remap(atlas, plan["ax1"], plan["ay1"], cv2.INTER_LINEAR, border)
@@ -477,12 +610,19 @@ def _kernel_var(ksize, sigma):
     return float(np.sum(k * x * x))
 
 
+def _level_side(n, j):
+    """Pixels along a side of ``n`` source px at ``prefilter``'s level ``j``: ``ceil(n / 2**j)``."""
+    return -(-int(n) // (1 << int(j)))
+
+
 def prefilter_ladder(src_size, levels: int | None = None):
     """The blurred copies ``prefilter`` may sample: ``[(level, kernel index, sigma)]``, sigma increasing.
 
     Level ``j`` is the source box-averaged over ``2**j x 2**j`` pixels
-    (``cv2.resize(..., INTER_AREA)`` halving ``j`` times, odd last rows and
-    columns dropped: its pixel ``i`` covers source ``[2**j i, 2**j (i + 1))``);
+    (``cv2.resize(..., INTER_AREA)`` halving ``j`` times, an odd last row or
+    column repeated first: its pixel ``i`` covers source ``[2**j i, 2**j (i +
+    1))``, the frame's edge pixels repeated past it; ``ceil(side / 2**j)``
+    pixels a side);
     a copy is that level blurred by one of :data:`PREFILTER_KERNELS`.  Its
     ``sigma`` (source px) is exact for the filter applied: ``sqrt((4**j - 1) / 12
     + 4**j var(kernel))``.  Sigmas: 0.71, 0.96, 1.50, 1.98, 3.04, 3.99, ...
@@ -590,24 +730,29 @@ def prefilter_plan(m: Map, lod_bias: float = 0.0) -> dict:
     idx = np.flatnonzero(use)
     t_of = sel.ravel()[idx]
     sc = s_px[t_of]
-    tx = (m.map_x.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5     # position in the copy's level
-    ty = (m.map_y.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5
+    lw = np.array([_level_side(sw, t[0]) for t in ladder])                 # level sides (odd ones rounded up)
+    lh = np.array([_level_side(sh, t[0]) for t in ladder])
+    # the position in the copy's level, clipped to its first and last pixel centres: the edge pixels
+    # repeated past them, so no valid pixel reads the fill between the tiles
+    tx = np.clip((m.map_x.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5, 0.0, lw[t_of] - 1)
+    ty = np.clip((m.map_y.ravel()[idx].astype(np.float64) + 0.5) * sc - 0.5, 0.0, lh[t_of] - 1)
     for t in np.unique(t_of):
         j, k, s = ladder[t]
         on = t_of == t
-        wj, hj = sw >> j, sh >> j      # (positions past a dropped odd column / row read the fill frame)
-        box = (min(wj - 1, max(0, int(np.floor(tx[on].min())))), min(wj, int(np.floor(tx[on].max())) + 2),
-               min(hj - 1, max(0, int(np.floor(ty[on].min())))), min(hj, int(np.floor(ty[on].max())) + 2))
+        wj, hj = lw[t], lh[t]
+        box = (int(np.floor(tx[on].min())), min(int(wj), int(np.floor(tx[on].max())) + 2),
+               int(np.floor(ty[on].min())), min(int(hj), int(np.floor(ty[on].max())) + 2))
         boxes.append((int(t), j, k, s, box))
     # the part of each level the copies need (their boxes widened by the kernel radius), and of
     # the level below for the box average; level 0 is the source itself
     need = {}
     for t, j, k, s, (x0, x1, y0, y1) in boxes:
         r = PREFILTER_KERNELS[k][0] // 2
-        need[j] = _union(need.get(j), (x0 - r, x1 + r, y0 - r, y1 + r), (sw >> j, sh >> j))
+        need[j] = _union(need.get(j), (x0 - r, x1 + r, y0 - r, y1 + r), (_level_side(sw, j), _level_side(sh, j)))
     for j in range(max(need), 0, -1):
         x0, x1, y0, y1 = need[j]
-        need[j - 1] = _union(need.get(j - 1), (2 * x0, 2 * x1, 2 * y0, 2 * y1), (sw >> (j - 1), sh >> (j - 1)))
+        need[j - 1] = _union(need.get(j - 1), (2 * x0, 2 * x1, 2 * y0, 2 * y1),
+                             (_level_side(sw, j - 1), _level_side(sh, j - 1)))
     sizes = [(b[1] - b[0], b[3] - b[2]) for *_, b in boxes]
     width = max(sw, max(w for w, _ in sizes) + 2 * _FRAME)
     pos, height = _shelf_pack(sizes, width)
@@ -690,7 +835,8 @@ def _apply_prefilter(img, m, border, lod_bias=0.0):
     it is ``bilinear`` exactly, at its cost.
     """
     plan = prefilter_plan(m, lod_bias)
-    out = _remap(img, plan["map_x"], plan["map_y"], cv2.INTER_LINEAR, border)
+    tag = "map" if plan["map_x"] is m.map_x else ("prefilter", float(lod_bias))
+    out = _cv_method(img, m, cv2.INTER_LINEAR, border, plan["map_x"], plan["map_y"], tag)
     if plan["atlas_size"] is None:
         return out
     sw, sh = m.lens_size
@@ -701,6 +847,9 @@ def _apply_prefilter(img, m, border, lod_bias=0.0):
             x0, x1, y0, y1 = plan["levels"][j]
             lo, (px0, _, py0, _) = levels[j - 1]
             src = lo[2 * y0 - py0:2 * y1 - py0, 2 * x0 - px0:2 * x1 - px0]
+            dy, dx = 2 * (y1 - y0) - src.shape[0], 2 * (x1 - x0) - src.shape[1]
+            if dx or dy:       # an odd last column / row: repeated, so the last pixel is its own average
+                src = cv2.copyMakeBorder(src, 0, dy, 0, dx, cv2.BORDER_REPLICATE)
             levels[j] = (cv2.resize(src, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA), (x0, x1, y0, y1))
 
         def tile(entry):
@@ -747,7 +896,7 @@ def _apply_supersample(img, lens, view, m, border, n=None, rows_per_chunk=256):
                 x, y, ok = source_positions(lens, view, U + du, V + dv)
                 mx = np.where(ok, x, INVALID).astype(np.float32)
                 my = np.where(ok, y, INVALID).astype(np.float32)
-                s = _remap(src, mx, my, cv2.INTER_LINEAR, border).reshape(r1 - r0, w, nch)
+                s = _remap(src, mx, my, cv2.INTER_LINEAR, border, cv2.BORDER_REPLICATE).reshape(r1 - r0, w, nch)
                 acc[r0:r1] += s * ok[..., None]
                 cnt[r0:r1] += ok[..., None]
     out = acc / np.maximum(cnt, 1.0)
@@ -778,7 +927,7 @@ def apply_map(img, m: Map, method: str = "bilinear", fill=0, *, lens=None, view=
     nch = 1 if img.ndim == 2 else img.shape[2]
     border = _border(fill, nch)
     if method in _CV_INTERP:
-        return _remap(img, m.map_x, m.map_y, _CV_INTERP[method], border)
+        return _cv_method(img, m, _CV_INTERP[method], border)
     if method.endswith("_fixed"):
         return _apply_fixed(img, m, _CV_INTERP[method[:-6]], border)
     if method == "prefilter":

@@ -109,20 +109,38 @@ NYQUIST = 0.5
 
 
 def _scored_block(ok):
-    """Rows and the column slice of the largest full block of ``ok (h, w)``: the longest run of
-    columns valid on every row that has any valid pixel, then the rows valid over all of it."""
-    rows = ok.any(axis=1)
-    if not rows.any():
+    """Rows (a boolean mask of one run of rows) and the column slice of the largest rectangle of
+    ``ok (h, w)`` (most pixels; of equal ones, the tallest).
+
+    With ``H[r, c]`` the run of valid pixels ending at row ``r`` in column ``c``, the largest
+    rectangle of height ``k`` whose bottom row is ``r`` spans the longest run of columns with
+    ``H[r] >= k``; the heights ``k`` are tried from the tallest down, each vectorised over the whole
+    mask, until ``k w`` cannot beat the best (a fully valid mask: one pass).
+    """
+    ok = np.asarray(ok, bool)
+    h, w = ok.shape
+    rows = np.zeros(h, bool)
+    if not ok.any():
         return rows, slice(0, 0)
-    cols = ok[rows].all(axis=0)
-    # longest run of True in cols
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], cols.astype(np.int8), [0]))))
-    starts, ends = edges[::2], edges[1::2]
-    if starts.size == 0:
-        return rows, slice(0, 0)
-    k = int(np.argmax(ends - starts))
-    sl = slice(int(starts[k]), int(ends[k]))
-    return ok[:, sl].all(axis=1), sl
+    # H: valid pixels in a run ending at each pixel, going up
+    idx = np.arange(1, h + 1)[:, None]
+    last_bad = np.maximum.accumulate(np.where(ok, 0, idx), axis=0)
+    H = np.where(ok, idx - last_bad, 0)
+    cols = np.arange(1, w + 1)[None, :]
+    best = (0, 0, 0, 0)          # area, bottom row, first column, height
+    for k in range(int(H.max()), 0, -1):
+        if k * w <= best[0]:
+            break
+        tall = H >= k
+        start = np.maximum.accumulate(np.where(tall, 0, cols), axis=1)   # last column (1-based) not tall
+        run = np.where(tall, cols - start, 0)                            # run of tall columns ending here
+        r, c = (int(i) for i in np.unravel_index(int(np.argmax(run)), run.shape))
+        area = int(run[r, c]) * k
+        if area > best[0]:
+            best = (area, r, c - int(run[r, c]) + 1, k)
+    area, r, c0, k = best
+    rows[r - k + 1:r + 1] = True
+    return rows, slice(c0, c0 + area // k)
 
 
 def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
@@ -135,9 +153,10 @@ def subpixel_flicker(frames, valid=None, cutoff=NYQUIST) -> dict:
         output pixel (towards +u: frame ``t``'s column ``u`` sees what frame
         0 sees at ``u + t / N``), ``t = 0 .. N-1``.
     valid : optional ``(h, w)`` or ``(N, h, w)`` bool mask
-        Non-finite pixels are invalid too.  Scored: the largest block of
-        whole columns and rows valid in every frame (a view inside the image
-        circle is scored whole); ``nan`` when it is under 2 columns wide.
+        Non-finite pixels are invalid too.  Scored: the largest rectangle
+        valid in every frame (a view inside the image circle is scored
+        whole; a disc-shaped valid region, its inscribed square); ``nan``
+        when it is under 2 columns wide.
     cutoff : float
         The split, cycles per output pixel (0.5: the output's Nyquist limit).
 
@@ -277,18 +296,30 @@ def flicker_index_matched(frames_hat, frames_gt, valid=None, sigmas=MATCH_SIGMAS
         ok &= np.broadcast_to(v, ok.shape) if v.ndim == 2 else v
     if not ok.any():
         return {**flicker_index(a, b, ok), "sigma": float("nan")}
-    b0 = np.where(ok[..., None], b, 0.0)
     cache = {} if cache is None else cache
     best, best_err = 0.0, np.inf
     for s in sigmas:
         if s not in cache:
-            cache[s] = _blur(b0[:1], s)[0]
+            cache[s] = _masked_blur(b[:1], ok[:1], s)[0]
         err = float(np.mean((cache[s][ok[0]] - a[0][ok[0]]) ** 2))
         if err < best_err:
             best, best_err = float(s), err
-    out = flicker_index(a, _blur(b0, best), ok)
+    out = flicker_index(a, _masked_blur(b, ok, best), ok)
     out["sigma"] = best
     return out
+
+
+def _masked_blur(frames, ok, sigma):
+    """``frames (T, h, w, c)`` blurred over their valid pixels ``ok (T, h, w)`` only: the blur of the
+    frames with invalid pixels zeroed over the blur of the mask (a normalised convolution), so the
+    truth keeps its level at the mask's edge; 0 where no valid pixel is near."""
+    if sigma <= 0:
+        return frames
+    okf = ok[..., None].astype(np.float64)
+    num = _blur(np.where(ok[..., None], frames, 0.0), sigma)
+    den = _blur(okf, sigma)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 1e-12, num / np.where(den > 1e-12, den, 1.0), 0.0)
 
 
 def _grey_u8(frame):

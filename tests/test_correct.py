@@ -232,7 +232,7 @@ def test_antialiased_keep_a_ramp():
     yy, xx = np.mgrid[0:256, 0:256].astype(np.float32)
     img = 0.5 * xx + 0.2 * yy
     mp = build_map(m, v)
-    # away from the source border (the fill blends in within a filter radius of it)
+    # away from the source border (past it the frame's edge pixels repeat: not the ramp)
     inner = mp.valid & (mp.map_x > 20) & (mp.map_x < 235) & (mp.map_y > 20) & (mp.map_y < 235)
     exact = (0.5 * mp.map_x + 0.2 * mp.map_y)[inner]
     for meth, tol in (("mipmap", 0.02), ("aniso", 0.02), ("supersample", 0.02)):

@@ -123,29 +123,34 @@ def _definition(img, mp):
     sig = np.array([t[2] for t in ladder])
     rho = footprint_rms(mp)
     sel = np.where(mp.valid & np.isfinite(rho), np.searchsorted(sig, rho * PREFILTER_SIGMA, side="right") - 1, -1)
-    out = cv2.remap(img, mp.map_x, mp.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+    out = cv2.remap(img, mp.map_x, mp.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     levels = [img]
     for t in np.unique(sel[sel >= 0]):
         j, k, _ = ladder[t]
-        while len(levels) <= j:
+        while len(levels) <= j:      # odd last rows / columns repeated, then a 2 x 2 box
             a = levels[-1]
-            levels.append(cv2.resize(a[:a.shape[0] // 2 * 2, :a.shape[1] // 2 * 2], (a.shape[1] // 2, a.shape[0] // 2),
-                                     interpolation=cv2.INTER_AREA))
+            a = cv2.copyMakeBorder(a, 0, a.shape[0] % 2, 0, a.shape[1] % 2, cv2.BORDER_REPLICATE)
+            levels.append(cv2.resize(a, (a.shape[1] // 2, a.shape[0] // 2), interpolation=cv2.INTER_AREA))
         ks, sg = PREFILTER_KERNELS[k]
         copy = cv2.GaussianBlur(levels[j], (ks, ks), sg, borderType=cv2.BORDER_REFLECT_101)
         tx = ((mp.map_x + 0.5) / 2 ** j - 0.5).astype(np.float32)
         ty = ((mp.map_y + 0.5) / 2 ** j - 0.5).astype(np.float32)
-        o = cv2.remap(copy, tx, ty, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        o = cv2.remap(copy, tx, ty, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         out[sel == t] = o[sel == t]
+    out[~mp.valid] = 0
     return out, sel
 
 
-@pytest.mark.parametrize("kind,scale,kw", [("equirect", 0.3, {}), ("perspective", 0.5, {"fov_deg": 150.0, "yaw": 30.0}),
-                                           ("cylindrical", 0.15, {"vfov_deg": 120.0})])
-def test_atlas_and_bands_equal_the_definition(kind, scale, kw):
+@pytest.mark.parametrize("kind,scale,kw,crop", [("equirect", 0.3, {}, 1.0),
+                                                ("perspective", 0.5, {"fov_deg": 150.0, "yaw": 30.0}, 1.0),
+                                                ("cylindrical", 0.15, {"vfov_deg": 120.0}, 1.0),
+                                                ("equirect", 0.2, {}, 1.45)])
+def test_atlas_and_bands_equal_the_definition(kind, scale, kw, crop):
     """Boxes of the copies, the atlas and the two remaps give the whole-copy definition (to the rounding
-    of the atlas coordinates: measured max 2e-6 on [0, 1] float images, 0 on most pixels)."""
-    m = L.preset("kannala_brandt", (401, 333))                 # odd sides: the levels drop a row / column
+    of the atlas coordinates: measured max 2e-6 on [0, 1] float images, 0 on most pixels); ``crop``: the
+    image circle that much larger, cut by the frame on all four sides."""
+    m = L.preset("kannala_brandt", (401, 333))                 # odd sides: the levels repeat a row / column
+    m = m.with_params(fx=m.params["fx"] * crop, fy=m.params["fy"] * crop)
     img = np.random.default_rng(3).random((333, 401)).astype(np.float32)
     img = cv2.GaussianBlur(img, (0, 0), 1.0)
     mp = build_map(m, view_at_scale(m, kind, scale, **kw))
