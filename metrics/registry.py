@@ -159,7 +159,7 @@ RECORDED = {
 SCALE_FIGURES = ("psnr", "psnr_oracle", "ssim", "mosaic_ratio", "flicker", "flicker_ratio")
 
 #: the paper's two claims at a glance (:func:`reports.figures.claims_figure`)
-CLAIMS_FIGURE = ("mosaic_ratio", "flicker", "flicker_ratio")
+CLAIMS_FIGURE = ("mosaic_ratio", "flicker")
 
 
 def metric(name: str) -> Metric:

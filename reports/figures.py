@@ -233,21 +233,28 @@ def crop_figures(groups, fig_dir):
 
 
 #: the methods of the claims figure, in drawing order (the rest of a run's methods are left out)
-CLAIMS_METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed", "mipmap", "aniso", "supersample")
+CLAIMS_METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed", "prefilter", "mipmap", "aniso",
+                  "supersample", "oracle")
+#: the claims figure's caption: what the reader is looking at, in plain words
+CLAIMS_CAPTION = ("The paper's two claims. Left: how blocky the corrected image is, against the ground truth's "
+                  "own value (1 = as smooth as the true render): nearest turns blocky when it magnifies. Right: "
+                  "how much the picture flickers while the view pans slowly (F: 0 = steady, 1 = all flicker): "
+                  "bilinear flickers more the more the output shrinks, the antialiased methods (dashed) cut it, "
+                  "and the black line is the oracle, the steadiest a resampler gets without blurring")
 
 
 def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> list[dict]:
     """The paper's two claims at a glance: mosaic and flicker against output scale.
 
     One panel per metric (default :data:`metrics.registry.CLAIMS_FIGURE`:
-    the mosaic ratio, the pan flicker F with the oracle's F beside it, and
-    the flicker ratio), a curve per method (mean over the run's cases) for
-    the ``source`` lens (the resampler alone; the first source when the run
-    has no ``true``), log axes, the reference (the ground truth's mosaic,
-    the oracle's flicker) and, for ratios, the goal (1.1).  Mosaic should
-    rise for nearest above 1x; flicker F rises for every method as the
-    output shrinks, for nearest and bilinear far above the oracle and the
-    antialiased methods at or below it.  Section ``summary``.
+    the mosaic ratio and the pan flicker F), a curve per method (mean over
+    the run's cases, the ``oracle`` row in black) for the ``source`` lens
+    (the resampler alone; the first source when the run has no ``true``),
+    log axes, the reference (the ground truth's mosaic; the oracle's F when
+    the run has no oracle row) and, for ratios, the goal (1.1).  Mosaic
+    should rise for nearest above 1x; bilinear's F rises as the output
+    shrinks, the antialiased methods' stays lower.  Caption:
+    :data:`CLAIMS_CAPTION`.  Section ``summary``.
     """
     plt = _plt()
     rs = [r for r in records if r.get("method") != "ground_truth"]
@@ -274,10 +281,14 @@ def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> lis
         names = [k for k in CLAIMS_METHODS if k in by] + sorted(k for k in by if k not in CLAIMS_METHODS)
         for k in names:
             xs = sorted(by[k])
-            style = "-" if k in ("nearest", "bilinear") else "--" if k in ("mipmap", "aniso", "supersample") else ":"
+            if k == "oracle":
+                ax.plot(xs, [np.mean(by[k][x]) for x in xs], "k-", marker="s", ms=4, lw=2.4, label="oracle (floor)")
+                continue
+            style = ("-" if k in ("nearest", "bilinear") else
+                     "--" if k in ("prefilter", "mipmap", "aniso", "supersample") else ":")
             ax.plot(xs, [np.mean(by[k][x]) for x in xs], style, marker="o", ms=4, lw=1.6, label=k)
             drawn = True
-        if ref:
+        if ref and "oracle" not in by:
             xs = sorted(ref)
             ax.plot(xs, [np.mean(ref[x]) for x in xs], "k-", lw=2.2, alpha=0.6, label=spec.reference)
         elif isinstance(spec.gt, (int, float)):
@@ -299,8 +310,7 @@ def claims_figure(records, fig_dir, source="true", metrics=CLAIMS_FIGURE) -> lis
     fig.suptitle(f"The paper's claims: blocks when magnifying, flicker when shrinking ({src} lens)", fontsize=11)
     p = os.path.join(fig_dir, "paper_claims.png")
     _save(fig, p)
-    return [{"section": "summary", "path": p,
-             "title": f"Mosaic and flicker against output scale ({src} lens): the paper's two claims"}]
+    return [{"section": "summary", "path": p, "title": f"{CLAIMS_CAPTION} ({src} lens)."}]
 
 
 def field_angle_figures(records, fig_dir):
@@ -387,5 +397,5 @@ def scale_figures(records, fig_dir, metrics=SCALE_FIGURES):
     return out
 
 
-__all__ = ["CLAIMS_METHODS", "claims_figure", "crop_figures", "crops_figure", "field_angle_figures", "flicker_strip",
+__all__ = ["CLAIMS_CAPTION", "CLAIMS_METHODS", "claims_figure", "crop_figures", "crops_figure", "field_angle_figures", "flicker_strip",
            "make_all", "scale_figures"]

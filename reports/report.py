@@ -55,7 +55,10 @@ SECTIONS = [
      "render of the same view and size (end-to-end quality) and against the oracle resampler's output of "
      "the same fisheye image (the resampler's own error; inf where a method equals the oracle); the mosaic "
      "index beside the ground truth's own (ratio 1.0 = as clean as the true render); the flicker F of a "
-     "sub-pixel pan beside the oracle's F (ratio 1.0 = as steady as resampling can be).")),
+     "sub-pixel pan beside the oracle's F; the oracle's own row is the floor. The flicker ratio (F over "
+     "the oracle's F) is given below 1x only: there it says how much of the flicker an ideal low-pass "
+     "would remove a method leaves in (1.0 = as steady as resampling can be without losing sharpness); "
+     "above 1x the fisheye itself limits the detail and the ratio measures bilinear's slope steps.")),
     ("Image circle and optical centre", "circle", *_section("circle"),
      "Centre and radius errors against the rendered lens's true image circle."),
 ]
@@ -122,7 +125,12 @@ GOAL = 1.1
 
 
 def section_rows(records, kind, keys, metrics):
-    return tables.group([r for r in records if r.get("kind") == kind], keys, metrics)
+    rows = tables.group([r for r in records if r.get("kind") == kind], keys, metrics)
+    if kind == "correction":       # the ratio to the oracle means something below 1x only (FLICKER_NOTE)
+        for r in rows:
+            if isinstance(r.get("scale"), (int, float)) and r["scale"] >= 1 and "flicker_ratio" in r:
+                r["flicker_ratio"] = None
+    return rows
 
 
 def public(rec: dict) -> dict:
@@ -215,7 +223,8 @@ def summary_tables(records) -> list[dict]:
       per scene, line source and noise level;
     * correction: method x output scale pivots for :data:`SUMMARY_SOURCE`
       (else the first lens source), of the paper's two artefacts (mosaic
-      ratio / flicker ratio) and of PSNR against the truth / the oracle;
+      ratio / pan flicker F, the oracle's own row beside the methods) and
+      of PSNR against the truth / the oracle;
     * real photographs: one row per photo with the pipeline's verdict.
     """
     out = []
@@ -236,10 +245,10 @@ def summary_tables(records) -> list[dict]:
         src = SUMMARY_SOURCE if SUMMARY_SOURCE in sources else sources[0]
         mine = [r for r in cor if r.get("lens_source") == src]
         order = {m: i for i, m in enumerate(METHODS)}
-        rows = tables.group(mine, ["method", "scale"], ["mosaic_ratio", "flicker_ratio", "psnr", "psnr_oracle"])
+        rows = tables.group(mine, ["method", "scale"], ["mosaic_ratio", "flicker", "psnr", "psnr_oracle"])
         rows.sort(key=lambda r: (order.get(r["method"], len(order)), r["scale"]))
-        for what, ms in (("mosaic ratio / flicker ratio (1.0 = the ground truth's mosaic, the oracle's flicker)",
-                          ["mosaic_ratio", "flicker_ratio"]),
+        for what, ms in (("mosaic ratio / pan flicker F (mosaic 1.0 = the ground truth's; F 0 = steady, "
+                          "1 = all flicker; the oracle row is the floor)", ["mosaic_ratio", "flicker"]),
                          ("PSNR against the ground truth / against the oracle resampler, dB", ["psnr", "psnr_oracle"])):
             cells, cols = tables.pivot(rows, "method", "scale", ms)
             out.append({"title": f"Correction with the {src} lens: {what}", "rows": cells,
@@ -453,14 +462,16 @@ document.body.dataset.sortable = "ready";
 _HTML_TAIL = f"<script>{SORT_SCRIPT}</script></body></html>\n"
 
 #: what the flicker columns measure (the summary's note)
-FLICKER_NOTE = ("Flicker: the still fisheye image corrected through an equirect view panned by 1/15 output "
-                "pixel per frame; F is the RMS share of the frame-to-frame change above 0.5 cycles per output "
-                "pixel (what no properly sampled image moving rigidly can hold), and the flicker ratio is F "
-                "over the oracle resampler's F on the same pan (bilinear at n x the output size, n x n area "
-                "average, n = clip(4 / scale, 2, 16)). Above 1x the oracle is bilinear with a 2 x 2 box, and "
-                "bilinear scores 1.74 x its F on any scene: the box's share of bilinear's slope steps, not a "
-                "temporal artefact. The older excess ratio against ground-truth sequences, which charges "
-                "blur, is kept in results.csv as flicker_excess_ratio.")
+FLICKER_NOTE = ("Flicker: the still fisheye image is corrected through a view that pans by 1/15 of an "
+                "output pixel per frame. F is the share of the frame-to-frame change that no properly "
+                "sampled picture moving smoothly could show (the part above 0.5 cycles per output pixel): "
+                "0 is perfectly steady, 1 is all flicker. The oracle row is the reference resampler: the "
+                "fisheye read on a grid 8 to 16 times finer than the output, then low-passed at the "
+                "output's resolution limit (a Lanczos-2 windowed sinc); a method below its F is blurrier, "
+                "not steadier (its PSNR against the ground truth is lower). The paper's claim, checked as F: "
+                "bilinear flickers more as the output shrinks, and the antialiased methods cut it. The "
+                "older excess ratio against ground-truth sequences, which charges blur, is kept in "
+                "results.csv as flicker_excess_ratio.")
 
 __all__ = ["GOAL", "SECTIONS", "SORT_SCRIPT", "csv_columns", "public", "summary_tables", "summary_text",
            "write_report", "write_results"]

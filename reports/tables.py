@@ -88,11 +88,11 @@ def best_per_scale(rows, ratios=("mosaic_ratio", "flicker_ratio"), goal=1.1):
     Returns
     -------
     list of dict ``lens_source, scale, method, worst, meets_goal`` and the ratios,
-    sorted by lens source then scale; the ``ground_truth`` rows of a sweep do not compete.
+    sorted by lens source then scale; the ``ground_truth`` and ``oracle`` rows of a sweep do not compete.
     """
     best = {}
     for r in rows:
-        if r.get("method") == "ground_truth":
+        if r.get("method") in ("ground_truth", "oracle"):
             continue
         vals = [r.get(k) for k in ratios if _num(r.get(k))]
         if not vals:

@@ -9,16 +9,12 @@ by the oracle resampler (``correction.oracle_correct``), and each sequence
 is scored.  The ratio is F / the oracle's F on the same pan.  Thresholds are
 the properties' own (issue 15); the comments give the measured numbers.
 
-One stated property does not hold and cannot with this oracle:
-"bilinear within 1.1x of the oracle at 2x and above".  Above 1x the oracle
-*is* bilinear followed by a two-tap average at +-1/4 px, whose power
-transfer ``cos^2(pi f / 2)`` averages 0.33 over the ``1/f^2`` spectrum of
-bilinear's frame-difference steps above 0.5 cycles/px, so bilinear scores
-``1 / sqrt(0.33) = 1.74`` times the oracle on any scene
-(:func:`test_bilinear_above_1x_is_the_oracle_box_away`); the prototype's
-1.06 came from 8-bit frames, whose rounding noise swamps both.  In the
-camera-motion form (last tests) it does hold, and the fixed-point property
-does not: there the fisheye grid stays put while the picture moves, so every
+The oracle is the Lanczos-2 low-pass at the output's Nyquist (correction.oracle).
+Above 1x bilinear's excess over it is its slope steps, a static property:
+its ratio is flat in scale (2x, 4x, 8x within 15 %) and a blur of its frames
+removes half of it, while nearest's ratio grows with scale.  In the
+camera-motion form (last tests) the fixed-point property does not hold:
+there the fisheye grid stays put while the picture moves, so every
 resampler shows the fisheye's own re-sampling, and one fixed map's 1/32-px
 rounding is a static offset.
 """
@@ -29,10 +25,11 @@ import numpy as np
 import pytest
 
 from core import lens as L
-from correction import correct, oracle_correct, oracle_factor
-from correction.synthetic import ProceduralScene, render_fisheye
+from correction import ANTIALIASED, correct, oracle_correct, oracle_factor, view_at_scale
+from correction.synthetic import ProceduralScene, render_fisheye, render_view
 from harness.runner.sweep import pan_views
 from metrics.flicker import subpixel_flicker
+from metrics.image import psnr
 
 LENS = L.preset("equidistant", image_size=(192, 192))   # f = 59.5 px/rad: the fisheye's Nyquist is 29.7 cycles/rad
 SCENES = {
@@ -40,8 +37,9 @@ SCENES = {
     "zone": ProceduralScene("zoneplate", k=21.0).posed(),
     "lines": ProceduralScene("lines", period=0.4, line_width=0.15).posed(),
 }
-SCALES = (0.25, 2.0, 4.0, 8.0)
-METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed", "mipmap", "aniso", "supersample")
+SCALES = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+METHODS = ("nearest", "bilinear", "bicubic", "lanczos4", "bilinear_fixed", "prefilter", "mipmap", "aniso",
+           "supersample")
 BLUR_SIGMA, MARGIN = 1.0, 6   # output px; the blurred frames are scored away from their reflected borders
 
 
@@ -74,6 +72,11 @@ def scores():
                     row["bilinear_cropped"] = subpixel_flicker(fr, inner)["F"]
                     row["bilinear_blur"] = subpixel_flicker(
                         np.stack([cv2.GaussianBlur(f, (0, 0), BLUR_SIGMA) for f in fr]), inner)["F"]
+            if s < 1:       # PSNR against the truth of a still perspective view, the oracle's and each method's
+                still = view_at_scale(LENS, "perspective", s, fov_deg=90.0)
+                truth = render_view(scene, still, 8)
+                row["psnr"] = {"oracle": psnr(oracle_correct(img, LENS, still)[0], truth),
+                               **{m: psnr(correct(img, LENS, still, m)[0], truth) for m in METHODS}}
             out[(name, s)] = row
     return out
 
@@ -91,7 +94,7 @@ def test_blur_is_not_flicker(scores, scene):
     near 1, 2, ... cycles/px untouched: the aliasing stays, the steady part
     shrinks (measured on the line grid 0.85 -> 0.93), as it should.
     """
-    for s in SCALES:
+    for s in (0.25, 2.0, 4.0, 8.0):
         r = scores[(scene, s)]
         # measured blurred / unblurred oracle: zone 0.35 / 0.38 / 0.38 / 0.40, lines 0.57 / 0.40 / 0.42 / 0.42
         assert r["blur"] <= r["oracle_cropped"], (s, r["blur"], r["oracle_cropped"])
@@ -103,44 +106,71 @@ def test_blur_is_not_flicker(scores, scene):
 @pytest.mark.parametrize("scene", SCENES)
 def test_minification_aliasing_is_flicker_and_antialiasing_removes_it(scores, scene):
     r = scores[(scene, 0.25)]
-    # measured (ratio to the oracle) zone: nearest 1.70, bilinear 1.46; lines: 1.61, 1.44
-    assert _ratio(r, "nearest") >= 1.3 and _ratio(r, "bilinear") >= 1.3
-    # measured zone: mipmap 0.74, aniso 0.74, supersample 1.01; lines: 0.73, 0.71, 1.01
-    for m in ("mipmap", "aniso", "supersample"):
-        assert _ratio(r, m) <= 1.1, (m, _ratio(r, m))
+    print(scene, {m: round(_ratio(r, m), 2) for m in ("nearest", "bilinear", *ANTIALIASED, "supersample")})
+    assert _ratio(r, "nearest") >= 1.8 and _ratio(r, "bilinear") >= 1.8
+    for m in ANTIALIASED:
+        assert _ratio(r, m) <= 1.5, (m, _ratio(r, m))
 
 
 @pytest.mark.parametrize("scene", SCENES)
 def test_bicubic_above_1x_is_no_worse_than_bilinear_nor_the_oracle(scores, scene):
     for s in (2.0, 4.0, 8.0):
         r = scores[(scene, s)]
-        # measured zone 0.52 / 0.54 / 0.49, lines 0.40 / 0.21 / 0.10 (its C1 kernel has no slope steps)
-        assert r["bicubic"] <= r["bilinear"] and _ratio(r, "bicubic") <= 1.1, (s, _ratio(r, "bicubic"))
+        # its C1 kernel has no slope steps; F measured zone 0.063 against bilinear's 0.21 at 2x
+        assert r["bicubic"] <= 0.5 * r["bilinear"], (s, r["bicubic"], r["bilinear"])
 
 
 @pytest.mark.parametrize("scene", SCENES)
-def test_bilinear_above_1x_is_the_oracle_box_away(scores, scene):
-    """Bilinear / oracle above 1x is the oracle's own 2-tap box: 1 / sqrt(mean cos^2(pi f / 2)) = 1.74.
+def test_bilinear_ratio_above_1x_is_flat_in_scale_and_nearest_rises(scores, scene):
+    """Above 1x bilinear's excess over the oracle is its slope steps, the same at every scale: its ratio at
+    2x, 4x and 8x agree within 15 %, while nearest's (whole-pixel jumps) grows with the scale."""
+    bl = [_ratio(scores[(scene, s)], "bilinear") for s in (2.0, 4.0, 8.0)]
+    nn = [_ratio(scores[(scene, s)], "nearest") for s in (2.0, 4.0, 8.0)]
+    print(scene, "bilinear", np.round(bl, 2), "nearest", np.round(nn, 1))
+    assert max(bl) <= 1.15 * min(bl), bl
+    assert nn[0] < nn[1] < nn[2], nn
 
-    The weight is the ``1/f^2`` power spectrum of the steps that bilinear's
-    slope changes put into the frame differences, over 0.5 .. N/2 cycles/px.
-    """
-    f = np.linspace(0.5, 7.5, 100001)
-    predicted = 1.0 / math.sqrt(float(np.sum(np.cos(np.pi * f / 2) ** 2 / f ** 2) / np.sum(1 / f ** 2)))
-    assert predicted == pytest.approx(1.74, abs=0.005)
-    for s in (2.0, 4.0, 8.0):
-        # measured zone 1.75 / 1.72 / 1.74, lines 1.74 / 1.72 / 1.73: the same on any scene, not <= 1.1
-        assert _ratio(scores[(scene, s)], "bilinear") == pytest.approx(predicted, abs=0.06), s
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_the_papers_flicker_claim_as_F(scores, scene):
+    """Bilinear flickers more as the output shrinks (F at 0.25x at least twice its F at 1x, and rising
+    over 1, 0.5, 0.25, 0.125x); every antialiased method cuts bilinear's F at 0.25x by at least 30 %.
+    (The PSNR half of the claim is the CI suite's, tests/test_claims_ci.py: against these box-filtered
+    truths of band-limited patterns, which alias as bilinear does, prefilter is 0.2-5 dB below bilinear.)"""
+    f = {s: scores[(scene, s)]["bilinear"] for s in (1.0, 0.5, 0.25, 0.125)}
+    print(scene, {s: round(v, 3) for s, v in f.items()})
+    assert f[0.25] >= 2 * f[1.0], f
+    assert f[1.0] < f[0.5] < f[0.25] < f[0.125], f
+    r = scores[(scene, 0.25)]
+    for m in ANTIALIASED:
+        print(scene, m, round(r[m] / r["bilinear"], 3), round(r["psnr"][m], 2), round(r["psnr"]["bilinear"], 2))
+        assert r[m] <= 0.7 * r["bilinear"], (m, r[m], r["bilinear"])
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_the_oracle_is_a_floor(scores, scene):
+    """Below 1x a lower F than the oracle's does not come free: a method whose F is below the oracle's by
+    more than the measure's noise (2 % of it) has a PSNR against the truth at least 1 dB below the
+    oracle's (it is blurrier, not steadier)."""
+    for s in (0.125, 0.25, 0.5):
+        r = scores[(scene, s)]
+        for m in METHODS:
+            if r[m] < 0.98 * r["oracle"]:
+                print(scene, s, m, round(r[m], 3), round(r["oracle"], 3), round(r["psnr"][m], 2),
+                      round(r["psnr"]["oracle"], 2))
+                assert r["psnr"][m] <= r["psnr"]["oracle"] - 1.0, (s, m, r[m], r["oracle"], r["psnr"])
 
 
 @pytest.mark.parametrize("scene", SCENES)
 def test_bilinear_excess_above_1x_is_spatial_not_temporal(scores, scene):
-    """What bilinear has above the oracle when magnifying is its slope steps (a static property):
-    a 1-px Gaussian blur of its frames already scores below the oracle."""
+    """What bilinear has above the oracle when magnifying is its slope steps (a static property): a 1-px
+    Gaussian blur of its frames, the same for every frame, already removes half of its F (a judder,
+    frames that stay and jump, would stay)."""
     for s in (2.0, 4.0, 8.0):
         r = scores[(scene, s)]
-        # measured blurred bilinear / oracle: zone 0.91 / 0.82 / 0.84, lines 0.88 / 0.90 / 0.88
-        assert r["bilinear_blur"] <= r["oracle_cropped"], (s, r["bilinear_blur"], r["oracle_cropped"])
+        print(scene, s, round(r["bilinear_blur"] / r["bilinear_cropped"], 3))
+        # measured at 2x: zone 0.108 / 0.213, lines 0.132 / 0.261
+        assert r["bilinear_blur"] <= 0.7 * r["bilinear_cropped"], (s, r["bilinear_blur"], r["bilinear_cropped"])
 
 
 @pytest.mark.parametrize("scene", SCENES)

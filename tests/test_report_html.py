@@ -85,7 +85,7 @@ def test_summary_comes_first_then_collapsible_details(page):
     assert heads[0] == ("h2", "Summary")
     titles = [s for t, s, _ in p.texts if t == "h3"]
     assert titles[0].startswith("Calibration (room, oracle lines, σ = 0.1 px)")
-    assert any(t.startswith("Correction with the true lens: mosaic ratio / flicker ratio") for t in titles)
+    assert any(t.startswith("Correction with the true lens: mosaic ratio / pan flicker F") for t in titles)
     assert any(t.startswith("The real photographs") for t in titles)
     first_details = next(i for i, (tag, _) in enumerate(p.tags) if tag == "details")
     claims = [i for i, (tag, a) in enumerate(p.tags) if tag == "img" and "paper's two claims" in a.get("alt", "")]

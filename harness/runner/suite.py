@@ -29,7 +29,7 @@ A suite has up to five sections, each a cartesian product::
     views = ["perspective"]
     fov = 90.0
     scales = [0.25, 1, 4]
-    methods = ["nearest", "bilinear"]
+    methods = ["nearest", "bilinear"]  # each section also gets an "oracle" task per case and scale
     frames = 4                     # camera-motion frames for the excess diagnostics (0: none;
                                    # the flicker ratio needs none: a sub-pixel pan of the still image)
 
@@ -88,6 +88,7 @@ from core import lens as _lens
 from core.errors import UsageError
 from core.views import VIEWS
 from harness.runner import tasks
+from harness.runner.sweep import ORACLE as ORACLE_METHOD
 from scenes import effects as _effects
 from solvers import registry as sreg
 
@@ -328,7 +329,8 @@ def _real_path(root, p):
 def registries() -> dict:
     """Valid names of every registry the suites refer to (imported lazily)."""
 
-    return {"scenes": list(scenes.SCENES), "solvers": list(sreg.SOLVERS), "methods": list(correct.METHODS),
+    return {"scenes": list(scenes.SCENES), "solvers": list(sreg.SOLVERS),
+            "methods": [*correct.METHODS, ORACLE_METHOD],
             "views": list(VIEWS), "circle_methods": list(tasks.CIRCLE_METHODS)}
 
 
@@ -355,10 +357,12 @@ def expand(data: dict) -> list[dict]:
             tasks.append({"kind": "circle", "scene": scene, "lens": lname, **render, "method": method})
     for co in sections(data, "correction"):
         render = render_of(data, co)
+        # every section's oracle as a row of its own (its F and its PSNR against the truth), once
+        methods = [*_as_list(co.get("methods", ["bilinear"])), ORACLE_METHOD]
         for scene, lname, source, view, scale, method in itertools.product(
                 _as_list(co.get("scenes", ["room"])), _as_list(co.get("lenses", ["equidistant"])),
                 _as_list(co.get("lens_sources", ["true"])), _as_list(co.get("views", ["perspective"])),
-                _as_list(co.get("scales", [1.0])), _as_list(co.get("methods", ["bilinear"]))):
+                _as_list(co.get("scales", [1.0])), dict.fromkeys(methods)):
             tasks.append({"kind": "correction", "scene": scene, "lens": lname, **render, "lens_source": source,
                           "view": view, "view_fov": float(co.get("fov", 90.0)), "scale": float(scale),
                           "method": method, "frames": int(co.get("frames", 0)),

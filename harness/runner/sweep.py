@@ -11,7 +11,10 @@ error, :mod:`correction.oracle`), the mosaic index (:mod:`metrics.mosaic`,
 also as a ratio to the ground truth's own value), and the sub-pixel pan
 flicker (:func:`metrics.flicker.subpixel_flicker` over :func:`pan_views`:
 ``flicker`` = F, ``flicker_oracle`` = the oracle's F on the same pan,
-``flicker_ratio`` = their ratio, 1.0 = as steady as resampling can be).
+``flicker_ratio`` = their ratio, 1.0 = as steady as resampling can be
+without blurring; meaningful below 1x).  The method ``oracle`` (:data:`ORACLE`,
+not one of ``correction.METHODS``) is the oracle's own record: its still
+against the truth (``psnr``, ``ssim``, mosaic) and its pan F.
 Correcting with the true lens isolates resampling error; the recovered
 lenses add calibration error.
 
@@ -53,6 +56,9 @@ from metrics.mosaic import mosaic_details
 
 SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 GT = "ground_truth"
+#: the oracle resampler's own record (``correction.oracle``; a method of the sweep, not of ``correct``)
+ORACLE = "oracle"
+ORACLE_KERNEL = "lanczos2"
 #: the flicker pan: frames (steps of 1/N output px), view kind and extent (deg), largest width (px)
 PAN_STEPS = 15
 PAN_VIEW = {"kind": "equirect", "fov_deg": 120.0, "vfov_deg": 60.0}
@@ -327,13 +333,14 @@ def _memo(case, kind, key, produce):
 
 def _oracle_image(case, lens, view, scale):
     """The oracle resampler's output of the case's still image in ``view`` and its validity (float64)."""
-    n = oracle_factor(scale)
+    n = oracle_factor(scale, view.size)
 
     def produce():
         img, ok = oracle_correct(case.image, lens, view, n)
         return np.asarray(img, np.float32), np.asarray(ok, bool)
 
-    img, ok = _memo(case, "oracle_still", {"lens": lens.to_dict(), "view": view.to_dict(), "n": n}, produce)
+    img, ok = _memo(case, "oracle_still", {"lens": lens.to_dict(), "view": view.to_dict(), "n": n,
+                                           "kernel": ORACLE_KERNEL}, produce)
     return np.asarray(img, np.float64), np.asarray(ok, bool)
 
 
@@ -345,7 +352,7 @@ def _oracle_flicker(case, lens, views, scale, valid):
         frames = np.stack([np.asarray(oracle_correct(case.image, lens, v, n)[0], np.float64) for v in views])
         return float(subpixel_flicker(frames, valid)["F"])
 
-    key = {"lens": lens.to_dict(), "views": [v.to_dict() for v in views], "n": n}
+    key = {"lens": lens.to_dict(), "views": [v.to_dict() for v in views], "n": n, "kernel": ORACLE_KERNEL}
     return float(_memo(case, "oracle_flicker", key, produce))
 
 
@@ -363,7 +370,7 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
     try:
         if mapping is None:
             mapping = _map_of(lens, view)
-        if case.oracle:
+        if case.oracle or ORACLE in recs:
             oracle = _oracle_image(case, lens, view, scale)
     except Exception as e:  # noqa: BLE001
         for r in recs.values():
@@ -374,6 +381,12 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
     for m, rec in recs.items():
         t1 = time.perf_counter()
         try:
+            if m == ORACLE:            # the oracle's own row: its still against the truth
+                img, ok = oracle
+                rec.update(_score(img, ok, ref, ref_ok, mapping, floor))
+                if keep_m[m]:
+                    rec["_image"] = img
+                continue
             img, ok = correct(case.image, lens, view, m)
             img = np.asarray(img, np.float64)
             rec.update(_score(img, ok, ref, ref_ok, mapping, floor))
@@ -396,11 +409,12 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
                 rec["_image"] = img
         except Exception as e:  # noqa: BLE001 - recorded, the sweep goes on
             rec["error"] = _err(e)
-        rec["seconds"] += time.perf_counter() - t1
+        finally:
+            rec["seconds"] += time.perf_counter() - t1
     if flicker_pan:
         _flicker(case, lens, flicker_pan, scale, recs, keep_m)
     if pan_gt is not None and src in case.pan_sources:
-        _pan(case, lens, persp_pan, pan_gt, recs, keep_m)
+        _pan(case, lens, persp_pan, pan_gt, {m: r for m, r in recs.items() if m != ORACLE}, keep_m)
     return list(recs.values()), oracle
 
 
@@ -441,16 +455,23 @@ def _charge(recs, live, t1):
 def _flicker(case, lens, views, scale, recs, keep):
     """Sub-pixel pan flicker of every method and of the oracle."""
     t1 = time.perf_counter()
-    got = _pan_frames(case, lens, views, recs)
-    if got is None:
+    orc = recs.get(ORACLE)
+    got = _pan_frames(case, lens, views, {m: r for m, r in recs.items() if m != ORACLE})
+    if got is None and (orc is None or orc["error"] is not None):
         return
-    live, frames, valid = got
     try:
+        if got is None:
+            live, frames, valid = [], {}, np.stack([build_map(lens, v).valid for v in views])
+        else:
+            live, frames, valid = got
         f_oracle = _oracle_flicker(case, lens, views, scale, valid)
     except Exception as e:  # noqa: BLE001
-        for m in live:
+        for m in live + ([ORACLE] if orc is not None else []):
             recs[m]["error"] = _err(e)
         return
+    if orc is not None and orc["error"] is None:
+        orc.update(flicker=f_oracle, flicker_oracle=f_oracle, flicker_ratio=1.0 if f_oracle > 0 else float("nan"),
+                   flicker_steps=len(views), flicker_width=int(views[0].width))
     for m in live:
         pf = frames[m]
         f = subpixel_flicker(pf, valid)["F"]
