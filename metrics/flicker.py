@@ -41,10 +41,12 @@ camera-motion form (the scene turns by ``1/N`` output pixel per frame, the
 map stays fixed), provided the fisheye frames move smoothly themselves
 (rendered with >= 16 x 16 samples per pixel, or band-limited edges).
 
-The report gives ``F`` as a ratio to the oracle resampler's ``F`` on the same
-pan (``correction.oracle``: bilinear at ``n`` x the output resolution,
-``n = clip(4 / scale, 2, 16)``, then an ``n x n`` area average), so that 1.0 =
-as steady as resampling can be.
+The report's headline is ``F`` itself, beside the oracle resampler's ``F`` on
+the same pan (``correction.oracle``: bilinear at ``n`` x the output
+resolution, ``n = clip(4 / scale, 8, 16)``, low-passed at the output's Nyquist
+by a Lanczos-2 windowed sinc), the floor: a method below it is blurrier, not
+steadier.  Their ratio (1.0 = as steady as resampling can be without
+blurring) is kept for scales below 1x.
 
 Source: this project's design (issue 15 and the prototype it reports),
 resting on the sampling theorem: a rigid sub-pixel motion turns the frames
