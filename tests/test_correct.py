@@ -137,7 +137,9 @@ def test_procedural_renderer_reproduces_both_old_renderers():
     synth_old = {"synth_fisheye_tex": img, "synth_fisheye_gc": S.render_fisheye(gc, lens, ss=2)[0],
                  "synth_view_tex": S.render_view(tex, pv, ss=3), "synth_view_gc_equirect": S.render_view(gc, ev, ss=2)}
     for k, v in sweep_old.items():
-        assert v.dtype == np.float64 and np.array_equal(v, g[k]), k
+        # bit for bit where only arithmetic is involved; the zone plate's sin/cos differ in the last bits
+        # between numpy builds (measured 2.3e-15 with numpy 2.4.6 against the stored file)
+        assert v.dtype == np.float64 and np.abs(v - g[k]).max() < 1e-12, k
     for k, v in synth_old.items():
         assert v.dtype == np.float64 and np.array_equal(v.astype(np.float32), g[k]), k
         assert np.abs(v - g[k]).max() < 1e-7, k          # float32 rounding only (measured 3.0e-8)
