@@ -233,8 +233,8 @@ def _ypr_from_R(R):
     if abs(math.cos(p)) > 1e-9:
         y = math.atan2(R[0, 2], R[2, 2])
         r = math.atan2(R[1, 0], R[1, 1])
-    else:  # gimbal lock: fold roll into yaw
-        y = math.atan2(-R[2, 0], R[0, 0]) if p > 0 else math.atan2(R[2, 0], R[0, 0])
+    else:  # gimbal lock (p = +-90 deg): column 0 = (cos(y -+ r), 0, -sin(y -+ r)); fold roll into yaw
+        y = math.atan2(-R[2, 0], R[0, 0])
         r = 0.0
     return math.degrees(y), math.degrees(p), math.degrees(r)
 

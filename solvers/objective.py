@@ -196,24 +196,55 @@ class Structure:
                 "fixed90": None if self.fixed90 is None else nm(self.partners[self.fixed90])}
 
 
-def family_directions(rays, idx, n_curves, fam, labels):
+def pole_errors(rays, idx, n_curves):
+    """Each curve's free pole and its error, by first-order propagation of isotropic ray noise.
+
+    The pole ``n`` is the smallest eigenvector of the curve's scatter ``sum x x^T``
+    (eigenvalues ``l0 <= l1 <= l2``, eigenvectors ``n, a, b``); the noise
+    variance is estimated as ``s^2 = l0 / (count - 2)`` (two fitted: the unit
+    pole), and a perturbation of the points moves the pole by ``s^2 / l1``
+    along ``a`` (its middle axis: the rotation about the arc's middle, the
+    worse determined) and ``s^2 / l2`` along ``b``, independently.
+
+    Returns
+    -------
+    poles : (n_curves, 3); axes : (n_curves, 2, 3) ``a``, ``b``;
+    var : (n_curves, 2) the pole's error variance along each (rad^2)
+    """
+    S = np.zeros((n_curves, 3, 3))
+    ok = np.all(np.isfinite(rays), axis=1)
+    for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
+        s = np.bincount(idx[ok], weights=rays[ok, a] * rays[ok, b], minlength=n_curves)
+        S[:, a, b] = s
+        S[:, b, a] = s
+    w, V = np.linalg.eigh(S)
+    dof = np.maximum(np.bincount(idx[ok], minlength=n_curves) - 2, 1)
+    s2 = np.maximum(w[:, 0], 0) / dof
+    var = s2[:, None] / np.maximum(w[:, 1:], 1e-300)
+    return V[:, :, 0], np.transpose(V[:, :, 1:], (0, 2, 1)), var
+
+
+def family_directions(rays, idx, n_curves, fam, labels, axes=False):
     """Free vanishing direction of each family and its standard error.
 
-    Per curve: the pole ``n`` of its great circle and the pole's standard
-    error ``sigma_n = rms / sqrt(lambda_2)`` (the least-squares error of a
-    line's slope: the RMS residual over the spread of the curve's points along
-    its circle; ``lambda_2`` the middle eigenvalue of its scatter).  Per
-    family: the direction ``v`` most orthogonal to its poles (smallest
-    eigenvector of ``M = sum n n^T``) and its standard error from the poles'
-    noise, ``sqrt(sum sigma_n^2 / mu_2)`` (``mu_2`` the middle eigenvalue of
-    ``M``: how far the poles spread in the worse-determined direction).  The
-    poles' misfit to ``v`` is not counted: at a lens that is not yet right it
-    measures the lens's error, which the rounds of the fit are there to
-    remove, not how well the data determine the direction.  The direction is
-    robust: poles farther from the first one than 3 robust standard
-    deviations (1.4826 x their median distance, or 3 of their own standard
-    errors) are left out of a second pass (a curve of another direction
-    grouped into the family).
+    Per curve: the pole ``n`` of its great circle (smallest eigenvector of its
+    points' scatter, eigenvalues ``l0 <= l1 <= l2``, eigenvectors ``n, a, b``)
+    and its error, by first-order propagation of isotropic ray noise of
+    variance ``s^2 = l0 / (count - 2)`` (two fitted: the pole): ``s^2 / l1``
+    along ``a`` and ``s^2 / l2`` along ``b``; what moves a family's direction is
+    the pole's error along that direction, ``s^2 ((a.v)^2 / l1 + (b.v)^2 / l2)``.
+    Per family: the direction ``v`` most orthogonal to its poles (smallest
+    eigenvector of ``M = sum n n^T``, eigenvalues ``m0 <= m1 <= m2``,
+    eigenvectors ``v, e1, e2``) and its error along ``e_j``, first order,
+    ``sqrt(sum (e_j.n)^2 var(n.v)) / (m_j - m0)``; ``sigma`` is the larger of
+    the two (the worse-determined axis).  The poles' misfit to ``v`` is not
+    counted: at a lens that is not yet right it measures the lens's error,
+    which the rounds of the fit are there to remove, not how well the data
+    determine the direction.  The direction is robust: poles farther from the
+    first one than 3 robust standard deviations (1.4826 x their median
+    distance, or 3 of their own worst-axis standard errors ``s / sqrt(l1)``)
+    are left out of a second pass (a curve of another direction grouped into
+    the family).
 
     Parameters
     ----------
@@ -223,30 +254,30 @@ def family_directions(rays, idx, n_curves, fam, labels):
     fam : (n_curves,) family label of each curve
     labels : list of int
         Families wanted (each with >= 2 curves).
+    axes : bool
+        Also return each direction's two error axes and its error along each.
 
     Returns
     -------
     v : (K, 3) unit directions
     sigma : (K,) standard errors (rad)
     poles : (n_curves, 3) free poles of the curves
+    sigma_axes : (K, 2) errors along ``e1``, ``e2`` (rad; only with ``axes``)
+    e : (K, 2, 3) the axes ``e1``, ``e2`` (only with ``axes``)
     """
-    S = np.zeros((n_curves, 3, 3))
-    ok = np.all(np.isfinite(rays), axis=1)
-    for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
-        s = np.bincount(idx[ok], weights=rays[ok, a] * rays[ok, b], minlength=n_curves)
-        S[:, a, b] = s
-        S[:, b, a] = s
-    w, V = np.linalg.eigh(S)
-    poles = V[:, :, 0]
-    npts = np.maximum(np.bincount(idx[ok], minlength=n_curves), 3)
-    rms = np.sqrt(np.maximum(w[:, 0], 0) / npts)
-    sig_n = rms / np.sqrt(np.maximum(w[:, 1], 1e-300))
+    poles, ab, var = pole_errors(rays, idx, n_curves)
+    var_a, var_b = var[:, 0], var[:, 1]
+    sig_n = np.sqrt(var_a)
     v = np.zeros((len(labels), 3))
     sig = np.zeros(len(labels))
+    sig_ax = np.zeros((len(labels), 2))
+    e_ax = np.zeros((len(labels), 2, 3))
     for k, lab in enumerate(labels):
-        P, sn = poles[fam == lab], sig_n[fam == lab]
+        sel = fam == lab
+        P, sn = poles[sel], sig_n[sel]
         keep = np.ones(len(P), bool)
         for _ in range(2):  # a second pass without the poles far off the first direction
+            used = keep
             mw, mv = np.linalg.eigh(P[keep].T @ P[keep])
             r = P @ mv[:, 0]
             mad = 1.4826 * float(np.median(np.abs(r)))
@@ -255,8 +286,16 @@ def family_directions(rays, idx, n_curves, fam, labels):
                 break
             keep = new
         v[k] = mv[:, 0]
-        r = P[keep] @ v[k]
-        sig[k] = math.sqrt(float(np.sum(sn[keep] ** 2)) / max(mw[1], 1e-300))
+        Pk = P[used]
+        var_v = (var_a[sel][used] * (ab[sel][used][:, 0] @ v[k]) ** 2
+                 + var_b[sel][used] * (ab[sel][used][:, 1] @ v[k]) ** 2)
+        for j in (1, 2):
+            num = float(np.sum((Pk @ mv[:, j]) ** 2 * var_v))
+            sig_ax[k, j - 1] = math.sqrt(num) / max(float(mw[j] - mw[0]), 1e-300)
+            e_ax[k, j - 1] = mv[:, j]
+        sig[k] = float(np.max(sig_ax[k]))
+    if axes:
+        return v, sig, poles, sig_ax, e_ax
     return v, sig, poles
 
 

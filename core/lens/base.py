@@ -75,10 +75,29 @@ GROUPS = ("focal", "distortion", "principal_point")
 #: relative step of the finite-difference Jacobian fallback
 FD_STEP = 1e-6
 
+#: an inverse (a pixel radius of a field angle, or back) is a solution when it reproduces its target to this
+#: (rad); a member that cannot reach the target (unchecked, past its turn) has no pixel or ray there
+INVERSE_TOL = 1e-9
+
 
 def monotonic_grid(lo, hi):
     """The one grid of the monotonicity checks: :data:`MONOTONIC_SAMPLES` points on ``[lo, hi]``."""
     return np.linspace(lo, hi, MONOTONIC_SAMPLES)
+
+
+def increasing_reach(fn, hi, target):
+    """The finite end of the bracket an inverse of ``fn`` (increasing from 0) may search on ``[0, hi]``.
+
+    On the one grid (:func:`monotonic_grid`): the first point where ``fn``
+    reaches ``target``, or the last before it stops increasing, whichever is
+    first, else ``hi`` (an unchecked member's reach: its domain is unlimited,
+    but an inverse needs a finite bracket on which ``fn`` increases).
+    """
+    r = monotonic_grid(0.0, hi)
+    with np.errstate(invalid="ignore"):
+        f = fn(r)
+        stop = np.nonzero(~(np.diff(f) > 0) | (f[1:] >= target))[0]
+    return float(r[stop[0] + 1] if len(stop) else r[-1])
 
 
 def horner(coeffs, x):
@@ -247,7 +266,8 @@ class LensModel:
     description: ClassVar[str] = ""
     #: one line on the model as a line-based baseline solver (None: not a baseline)
     baseline: ClassVar[str | None] = None
-    #: False where project_jacobian falls back to finite differences
+    #: False where project_jacobian falls back to finite differences (set by :meth:`__init_subclass__` from
+    #: the methods the class has: the fallbacks are marked ``finite_differences``)
     analytic_jacobian: ClassVar[bool] = True
 
     # derived from params_spec by __init_subclass__
@@ -262,6 +282,11 @@ class LensModel:
             cls.param_names = tuple(p.name for p in spec)
             cls.param_doc = {p.name: p.doc for p in spec}
             cls.param_defaults = {p.name: p.default for p in spec if p.default is not None}
+        if "analytic_jacobian" not in cls.__dict__:
+            pj = cls._project_jacobian
+            cls.analytic_jacobian = not (getattr(pj, "finite_differences", False) or (
+                getattr(pj, "uses_dg_dparams", False) and len(cls.params_spec) > 1
+                and getattr(cls.dg_dparams, "finite_differences", False)))
 
     def __init__(self, image_size, principal_point=None, fov_deg=185.0, params=None, *, check=True, **kw):
         params = dict(params or {})
@@ -592,6 +617,8 @@ class LensModel:
             Jp[:, :, j] = (a - b) / (2 * h)
         return px, Jd, Jp
 
+    _project_jacobian.finite_differences = True
+
     def project_jacobian(self, rays):
         """Pixels of rays and their derivatives.
 
@@ -789,6 +816,8 @@ class RadialLens(LensModel):
             out[:, j - 1] = (ga - gb) / (2 * h)
         return out
 
+    dg_dparams.finite_differences = True
+
     def _project_jacobian(self, d):
         theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
         g = self.g(theta)
@@ -800,6 +829,8 @@ class RadialLens(LensModel):
         if Jp.shape[2] > 1:
             Jp[:, :, 1:] = unit[:, :, None] * (self.f * self.dg_dparams(theta))[:, None, :]
         return px, J, Jp
+
+    _project_jacobian.uses_dg_dparams = True
 
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point

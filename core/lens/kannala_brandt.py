@@ -17,6 +17,9 @@ from core.lens.registry import register
 
 #: fixed Newton iterations of the image-to-ray inverse (shared by numpy and Dr.Jit)
 NEWTON_ITERS = 12
+#: the inverse is a solution when ``|theta_d(theta) - td| <= NEWTON_TOL (1 + td)``: a float32 render kernel's
+#: rounding stays far below it (0.003 px at f = 300 px), a member that cannot reach ``td`` misses by far more
+NEWTON_TOL = 1e-5
 #: the preset's distortion
 PRESET_K = {"k1": -0.02, "k2": 0.003, "k3": -0.0005, "k4": 0.0}
 
@@ -87,12 +90,13 @@ class KannalaBrandt(LensModel):
         my = (v - cy) / self.fy
         td = ops.sqrt(mx * mx + my * my)
         ok = td <= self._td_max * (1 + 1e-9)
-        # Newton on theta_d(theta) = td, clamped to [0, theta_max * 1.01]; the
-        # model is monotonic there (checked on construction).
+        # Newton on theta_d(theta) = td, clamped to [0, theta_max * 1.01]; a checked lens is monotonic
+        # there.  An unchecked member (the fitter's) may not reach td: the residual says whether it did
         tmax = self.theta_max * 1.01
         theta = ops.minimum(td, tmax)
         for _ in range(NEWTON_ITERS):
             theta = theta - (self.theta_d(theta) - td) / self.dtheta_d(theta)
             theta = ops.minimum(ops.maximum(theta, 0.0), tmax)
+        ok = ok & (ops.abs(self.theta_d(theta) - td) <= NEWTON_TOL * (1.0 + td))
         s = ops.sin(theta) / ops.maximum(td, 1e-30)
         return s * mx, s * my, ops.cos(theta), ok

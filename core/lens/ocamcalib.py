@@ -26,7 +26,9 @@ from core.lens.base import (
     LensSpecError,
     Param,
     fill_radius,
+    INVERSE_TOL,
     horner,
+    increasing_reach,
     invert_monotonic,
     monotonic_grid,
     polar_jacobian,
@@ -88,8 +90,14 @@ class OCamCalib(LensModel):
         return self.theta_of_rho(rho)[None], rho[None], np.ones((1, len(rho)), bool)
 
     def _derive(self):
+        if not self.checked:  # the domain unlimited; the inverse searches the finite reach of theta(rho)
+            w, h = self.image_size
+            self.rho_max = np.inf
+            self._rho_hi = increasing_reach(self.theta_of_rho, 4.0 * math.hypot(w, h), self.theta_max)
+            return
         self.rho_max = float(invert_monotonic(self.theta_of_rho, np.array(self.theta_max), 0.0,
-                                              self._reach(self.theta_max))) if self.checked else np.inf
+                                              self._reach(self.theta_max)))
+        self._rho_hi = self.rho_max
 
     @staticmethod
     def largest_monotonic_fov(ss, image_size, principal_point, c=1.0, d=0.0, e=0.0):
@@ -110,19 +118,21 @@ class OCamCalib(LensModel):
 
     def _rho_of(self, dvec):
         theta = np.arctan2(np.hypot(dvec[:, 0], dvec[:, 1]), dvec[:, 2])
-        return invert_monotonic(self.theta_of_rho, theta, 0.0, self.rho_max * (1 + 1e-9))
+        return invert_monotonic(self.theta_of_rho, theta, 0.0, self._rho_hi * (1 + 1e-9))
 
     def _project(self, dvec):
         # ray in OCamCalib's frame: (row, col, z) = (y, x, -z)
         xo, yo = dvec[:, 1], dvec[:, 0]
         n = np.hypot(xo, yo)
         rho = self._rho_of(dvec)
+        theta = np.arctan2(n, dvec[:, 2])  # beyond an unchecked member's reach: no pixel
+        ok = np.abs(self.theta_of_rho(rho) - theta) <= INVERSE_TOL
         safe = np.where(n > 0, n, 1.0)
         xp, yp = rho * xo / safe, rho * yo / safe
         dr = self.c * xp + self.d * yp
         dc = self.e * xp + yp
         cx, cy = self.principal_point
-        return np.stack([cx + dc, cy + dr], 1), np.ones(len(dvec), bool)
+        return np.stack([cx + dc, cy + dr], 1), ok
 
     def _project_jacobian(self, dvec):
         rho = self._rho_of(dvec)

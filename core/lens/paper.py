@@ -22,11 +22,13 @@ import math
 import numpy as np
 
 from core.lens.base import (
+    INVERSE_TOL,
     LensModel,
     LensSpecError,
     Param,
     fill_radius,
     horner,
+    increasing_reach,
     invert_monotonic,
     monotonic_grid,
     poly_derivative,
@@ -114,18 +116,23 @@ class PaperPoly(LensModel):
             raise LensSpecError(f"{self.name}: phi'(phi) is not monotonic on [0, 2 pi] (check c1..c4)")
 
     def _derive(self):
-        if not self.checked:
-            self.r_max = np.inf
-            return
         kc = self.k_coeffs
+        if not self.checked:  # the domain unlimited; the inverse searches the finite reach of theta(r)
+            w, h = self.image_size
+            self.r_max = np.inf
+            self._r_hi = increasing_reach(lambda r: horner(kc, r), 4.0 * math.hypot(w, h), self.theta_max)
+            return
         self.r_max = float(invert_monotonic(lambda r: horner(kc, r), np.array(self.theta_max),
                                             0.0, self._reach(self.theta_max), dfn=lambda r: horner(poly_derivative(kc), r)))
+        self._r_hi = self.r_max
 
     def _polar(self, d):
-        theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
-        phi_p = np.mod(np.arctan2(d[:, 1], d[:, 0]), TWO_PI)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        theta = np.arctan2(rho, d[:, 2])
+        # phi' = 0 on the axis (atan2(0, -0.0) is pi), as the Jacobian's azimuth there
+        phi_p = np.where(rho > 0, np.mod(np.arctan2(d[:, 1], d[:, 0]), TWO_PI), 0.0)
         kc, cc = self.k_coeffs, self.c_coeffs
-        r = invert_monotonic(lambda x: horner(kc, x), theta, 0.0, self.r_max * (1 + 1e-9),
+        r = invert_monotonic(lambda x: horner(kc, x), theta, 0.0, self._r_hi * (1 + 1e-9),
                              dfn=lambda x: horner(poly_derivative(kc), x))
         phi = invert_monotonic(lambda x: horner(cc, x), phi_p, 0.0, TWO_PI,
                                dfn=lambda x: horner(poly_derivative(cc), x))
@@ -134,7 +141,9 @@ class PaperPoly(LensModel):
     def _project(self, d):
         r, phi = self._polar(d)
         cx, cy = self.principal_point
-        return np.stack([cx + r * np.cos(phi), cy + r * np.sin(phi)], 1), np.ones(len(d), bool)
+        theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])  # beyond an unchecked member's reach: no pixel
+        ok = np.abs(horner(self.k_coeffs, r) - theta) <= INVERSE_TOL
+        return np.stack([cx + r * np.cos(phi), cy + r * np.sin(phi)], 1), ok
 
     def _project_jacobian(self, d):
         """Analytic, through the inverse functions: ``dr/dtheta = 1/theta'(r)``, ``dphi/dphi' = 1/phi''(phi)``."""

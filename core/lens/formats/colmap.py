@@ -72,6 +72,10 @@ class _PolyFisheye(RadialLens):
             acc = (acc + (2 * i + 1) * k) * t2
         return 1.0 + acc
 
+    def dg_dparams(self, theta):
+        """``d g / d k_i = theta^(2i+1)`` (the coefficients are their own vector entries)."""
+        return np.stack([theta ** (2 * i + 1) for i in range(1, len(self.ks) + 1)], 1)
+
     def theta_of_r(self, ops, r):
         td = r / self.f
         tmax = self.theta_max * 1.01
