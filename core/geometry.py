@@ -180,10 +180,10 @@ def rms_arcmin(res):
 
 
 def per_curve_rms(res, idx, n_curves):
-    """RMS residual of every curve (rad)."""
+    """RMS residual of every curve (rad), over its ``count - 2`` degrees of freedom (its pole is fitted)."""
     ss = np.bincount(idx, weights=res * res, minlength=n_curves)
     nn = np.bincount(idx, minlength=n_curves)
-    return np.sqrt(ss / np.maximum(nn, 1))
+    return np.sqrt(ss / np.maximum(nn - 2, 1))
 
 
 def perpendicular_basis(v):

@@ -373,6 +373,14 @@ class _Problem:
                 self.alpha0.append(a)
         self.labels = list(labels)
 
+    def n_eliminated(self):
+        """Parameters fitted inside :meth:`fun`, not columns of its Jacobian: each curve's pole (2; 1 through its
+        structure's direction in hard mode) and each board's pose (6): the residuals' degrees of freedom lose them."""
+        con = {f for st in self.structures for f in (st.hub, *st.partners)} if self.hard else set()
+        used = np.bincount(self.pk.idx, minlength=self.pk.n_curves) > 0
+        return 2 * int(np.count_nonzero(used)) - int(np.count_nonzero(used & np.isin(self.fam, list(con)))) \
+            + 6 * len(self.boards)
+
     # -- residuals
     def terms(self, x):
         pk = self.pk
@@ -535,7 +543,7 @@ def _angle_sd(prob, s2, labels, a, b, F, rel_step=1e-6):
         xp = x0.copy()
         xp[i] += h
         J[i] = (angle(xp) - a0) / h
-    C = parameter_covariance(s2.jac, s2.fun)[:k, :k] * max(float(F), 1.0)
+    C = parameter_covariance(s2.jac, s2.fun, n_eliminated=prob.n_eliminated())[:k, :k] * max(float(F), 1.0)
     return float(math.sqrt(max(float(J @ C @ J), 0.0)))
 
 
@@ -900,13 +908,18 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         diag["rejected_curves"] = rejected
     if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
         diag["params"] = lens.paper_params(R)
-    diag["x_cov"] = parameter_covariance(sol.jac, sol.fun).tolist()
+    diag["residual_dof"] = int(len(sol.fun) - sol.jac.shape[1] - prob.n_eliminated())
+    diag["x_cov"] = parameter_covariance(sol.jac, sol.fun, n_eliminated=prob.n_eliminated()).tolist()
     diag["x_layout"] = {"model": nm, "centre": prob.nc, "rotation": prob.nq}
     return FitResult(lens, diag)
 
 
-def parameter_covariance(jac, residuals, rel_floor=1e-12):
+def parameter_covariance(jac, residuals, rel_floor=1e-12, n_eliminated=0):
     """Covariance of the fitted vector: ``s^2 (J^T J)^-1`` with ``s^2`` the residual variance.
+
+    ``s^2 = RSS / (n - p - n_eliminated)``: ``n_eliminated`` counts what the
+    residual function fits inside itself (the curves' poles, the boards'
+    poses), which ``J``'s ``p`` columns do not show.
 
     A direction the data leave (almost) free keeps a huge variance: ``J^T J``
     is regularised by ``rel_floor`` times its largest eigenvalue rather than
@@ -917,7 +930,7 @@ def parameter_covariance(jac, residuals, rel_floor=1e-12):
     J = np.asarray(jac, float)
     r = np.asarray(residuals, float)
     n, p = J.shape
-    s2 = float(r @ r) / max(n - p, 1)
+    s2 = float(r @ r) / max(n - p - int(n_eliminated), 1)
     A = J.T @ J
     w, V = np.linalg.eigh(A)
     w = np.maximum(w, rel_floor * max(float(w[-1]), 1e-300))

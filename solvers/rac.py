@@ -178,21 +178,27 @@ def rac_centre(image_points, board_points, init=None, *, return_info=False, min_
         x0[:2] = np.clip(x0[:2], lo[:2] + 1e-9, hi[:2] - 1e-9)
         return least_squares(resid, x0, method="trf", bounds=(lo, hi), x_scale="jac", jac_sparsity=sp)
 
+    def rms_of(sol):
+        """RMS angle over the points used (those far enough from the centre), per degree of freedom:
+        the centre and each view's m up to its scale (5) are fitted."""
+        cc = sol.x[:2]
+        far = np.concatenate([np.hypot(ip[:, 0] - cc[0], ip[:, 1] - cc[1]) > min_radius_px for ip, _ in views])
+        dof = max(int(np.count_nonzero(far)) - 2 - 5 * len(views), 1)
+        return float(np.sqrt(np.sum(sol.fun[far] ** 2) / dof))
+
     x = np.concatenate([c] + ms)
-    best = np.inf
+    best, sol = None, None
     it = 0
-    sol = None
     for it in range(1, 21):     # outer loop: relinearise m at the new centre, refine jointly
-        sol = fit(x)
-        rms = float(np.sqrt(np.mean(sol.fun ** 2)))
+        s = fit(x)
+        rms = rms_of(s)
         history.append(rms)
-        if rms >= best * (1 - 1e-6):
+        if sol is not None and rms >= best * (1 - 1e-6):
             break
-        best = rms
-        x = sol.x
-        c = x[:2]
-        ms = [_oriented(ip, bp, c, rac_linear(ip, bp, c)[0]) for ip, bp in views]
-        x = fit(np.concatenate([c] + ms)).x
+        best, sol = rms, s
+        c = sol.x[:2]
+        x = np.concatenate([c] + [_oriented(ip, bp, c, rac_linear(ip, bp, c)[0]) for ip, bp in views])
+    x = sol.x  # the centre returned and the Jacobian of its uncertainty: the same iterate
     out = (float(x[0]), float(x[1]))
     if return_info:
         J = sol.jac.toarray() if hasattr(sol.jac, "toarray") else sol.jac

@@ -194,3 +194,83 @@ def test_paper_jacobian_on_the_axis_takes_phi_prime_zero():
     h = 1e-7  # along +x from the axis (phi' = 0): du/dx = dr/dtheta at 0 = 1 / k1
     du = (m.project(np.array([[h, 0.0, 1.0]]))[0][0, 0] - m.principal_point[0]) / h
     assert Jm[0, 0, 0] == pytest.approx(du, rel=1e-5)
+
+
+# -- item 4: degrees of freedom ------------------------------------------------------------------------------
+
+def test_fit_residual_dof_counts_the_poles():
+    # 20 curves of 15 points, 0.5 px isotropic noise, equidistant lens (1 parameter, centre fixed): the fit's
+    # E[RSS] / sigma^2 is n - p - 2 per curve (its pole); RSS / (n - p) was 13 % low.  40 draws.
+    from core import lens
+    from solvers.curves import CurveSet
+    from solvers.fit import fit_curves
+    L = lens.preset("equidistant", (640, 640), 185.0)
+    rng = np.random.default_rng(0)
+    sigma, ratios, dofs = 0.5, [], []
+    for _ in range(40):
+        cs = []
+        while len(cs) < 20:
+            p = rng.normal(size=3)
+            p[2] = abs(p[2]) + 0.5
+            v = rng.normal(size=3)
+            x = p[None] + np.linspace(-0.6, 0.6, 15)[:, None] * (v / np.linalg.norm(v))[None]
+            px, ok = L.project(x)
+            if ok.all():
+                cs.append(px + rng.normal(0.0, sigma, px.shape))
+        d = fit_curves(CurveSet(cs, np.arange(20), (640, 640), circle=L.image_circle()), "equidistant",
+                       residual="pixel", reject_rim=False).diagnostics
+        ratios.append(2.0 * d["cost"] / sigma ** 2)
+        dofs.append(d["residual_dof"])
+    assert set(dofs) == {300 - 1 - 40}
+    assert np.mean(ratios) / dofs[0] == pytest.approx(1.0, abs=0.05)  # measured 0.985
+
+
+def test_parameter_covariance_divides_by_what_is_left():
+    from solvers.fit import parameter_covariance
+    J = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0], [2.0, 0.0], [0.0, 2.0]])
+    r = np.array([1.0, -1.0, 0.5, 0.5, -1.0, 1.0])
+    A = np.linalg.inv(J.T @ J)
+    np.testing.assert_allclose(parameter_covariance(J, r, n_eliminated=2), (r @ r) / (6 - 2 - 2) * A)
+
+
+def test_per_curve_rms_is_unbiased_for_short_curves():
+    # 5 points a curve, its pole fitted: mean square over count - 2 (over count it was 23 % low in RMS)
+    from core.geometry import great_circle_residuals, per_curve_rms
+    rng = np.random.default_rng(5)
+    n_c, npts, sig = 2000, 5, 1e-3
+    a = rng.uniform(0, 2 * np.pi, (n_c, 1)) + np.linspace(0, 0.5, npts)[None]
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.array([0.0, 0.6, 0.8])
+    r = np.cos(a)[..., None] * e1 + np.sin(a)[..., None] * e2
+    r = (r + rng.normal(0, sig, r.shape)).reshape(-1, 3)
+    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    idx = np.repeat(np.arange(n_c), npts)
+    res, _ = great_circle_residuals(r, idx, n_c)
+    assert np.mean(per_curve_rms(res, idx, n_c) ** 2) / sig ** 2 == pytest.approx(1.0, abs=0.05)
+
+
+def test_rac_rms_and_centre_error_against_simulation():
+    # a 9x6 board, noise of 1 mrad in the residual's own angle (tangential about the centre): E[rms^2] is
+    # sigma^2 with the centre and each view's m (5, scale-free) counted (mean over all was 13 % low), and the
+    # stated centre error within 30 % of the centre's spread (its Jacobian at the centre returned)
+    from core import lens
+    from core.geometry import euler_rotation
+    from solvers.rac import rac_centre
+    m = lens.preset("equisolid", (1024, 1024), principal_point=(520.3, 505.1))
+    X, Y = np.meshgrid(np.arange(9) * 0.1, np.arange(6) * 0.1)
+    B = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], 1)
+    px, _ = m.project(B @ euler_rotation("zxy", (10, -20, 30)).T + np.array([-0.4, -0.25, 0.6]))
+    rel = px - np.array(m.principal_point)
+    rho = np.hypot(*rel.T)
+    tang = np.stack([-rel[:, 1], rel[:, 0]], 1) / rho[:, None]
+    rng = np.random.default_rng(0)
+    sig, r2, cs, st = 1e-3, [], [], []
+    for _ in range(60):
+        c, info = rac_centre(px + tang * (rng.normal(0, sig, len(px)) * rho)[:, None], B, init=(511.5, 511.5),
+                             return_info=True)
+        r2.append(info["rms_rad"] ** 2 / sig ** 2)
+        cs.append(c)
+        st.append(info["centre_std_px"])
+    assert np.mean(r2) == pytest.approx(1.0, abs=0.08)
+    spread = math.sqrt(float(np.sum(np.var(np.array(cs), axis=0))))
+    assert math.sqrt(np.mean(np.square(st))) / spread == pytest.approx(1.0, abs=0.3)
