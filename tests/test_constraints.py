@@ -217,11 +217,13 @@ def test_multistart_reports_every_start(eqs):
     assert len(one["multistart"]) == 1
 
 
-def test_the_release_test_finds_the_false_pair_the_constrained_lens_makes_look_orthogonal(tmp_path):
+def test_the_false_pair_is_refused_and_the_release_test_finds_none_left(tmp_path):
     """The board scene at tilt3 (exact curves of its render's truth, 192 px): the room's x axis and the
-    board's columns are 93.0 deg apart, yet the lens fitted with them orthogonal makes them look it.
-    Released (refitted without that pair) they are not; every true pair still is.  The fit keeps its
-    pairs; the pipeline states what the false one can cost and flags the result."""
+    board's columns are 93.0 deg apart.  With the directions' standard errors by first-order propagation
+    (issue 26 item 1; they were 1.5-4.5x too large and let 3 sigma cover the 3 deg) the structure test
+    refuses the pair at the first fitted lens (88.4 deg, tolerance 1.5) and the fit ends without it:
+    measured 1.64 arcmin from the truth (with the pair enforced it was 54.5, released 2.60).  The release
+    test then finds every enforced pair orthogonal, and the pipeline names no contradicted pair."""
     pytest.importorskip("mitsuba")
     from scenes import render as R
     from scenes.plugin import register
@@ -239,27 +241,17 @@ def test_the_release_test_finds_the_false_pair_the_constrained_lens_makes_look_o
     off = registry.solve("equisolid+manhattan", **kw)
     on = registry.solve("equisolid+manhattan", release_test=True, **kw)
     assert "release_tests" not in off.diagnostics
-    assert _pairs(off.diagnostics) == _pairs(on.diagnostics) and (0, 4) in _pairs(on.diagnostics)
+    assert _pairs(off.diagnostics) == _pairs(on.diagnostics) and (0, 4) not in _pairs(on.diagnostics)
+    assert [[0, 0], [0, 4]] in on.diagnostics["dropped_constraints"]
     assert on.lens.to_dict() == off.lens.to_dict()  # the test reports; the fit is unchanged
     tests = on.diagnostics["release_tests"]
-    bad = [t for t in tests if t["contradicted"]]
-    # measured: released, 87.10 deg (tolerance 1.74; the truth 87.0); every true pair within 0.2 deg of 90
-    assert [tuple(sorted((a[1], b[1]))) for a, b in (t["pair"] for t in bad)] == [(0, 4)]
-    assert 86.0 < bad[0]["angle_deg"] < 88.5
-    assert all(t["angle_deg"] > 89.0 for t in tests if not t["contradicted"])
-    # the lens without the false pair is the better one (measured 54.5 -> 2.60 arcmin)
-    released = lens.from_dict(bad[0]["released_lens"])
-    assert _err(m, off)["mean"] > 20.0
-    assert angular_error(m, released, align_rotation=True)["mean"] < 0.25 * _err(m, off)["mean"]
-    # through the pipeline: the false pair named, what it can cost in the stated 2-sigma, which covers the
-    # true error (measured: released 1.04 px away, 2-sigma 3.51 px, true 1.07 px)
+    assert tests and not any(t["contradicted"] for t in tests)
+    assert all(t["angle_deg"] > 89.0 for t in tests)
+    assert _err(m, off)["mean"] < 2.5  # measured 1.64 arcmin
     cal = calibrate(curves=cs, solver="equisolid+manhattan", circle=None, max_points_per_curve=60)
-    cp = cal.observability["contradicted_pair"]
-    assert tuple(sorted(f for _, f in cp["pair"])) == (0, 4)
-    assert cp["released_px"] > 0.5
-    assert cal.observability["uncertainty_px_2sigma"] >= math.sqrt(2.0) * cp["released_px"]
-    assert cal.flagged and any("held orthogonal, but released" in f for f in cal.flags)
-    assert cal.observability["uncertainty_px_2sigma"] >= lens_disagreement(m, cal.lens) > 0.5
+    assert "contradicted_pair" not in cal.observability
+    assert not any("held orthogonal, but released" in f for f in cal.flags)
+    assert cal.observability["uncertainty_px_2sigma"] >= lens_disagreement(m, cal.lens)
 
 
 def test_a_contradicted_pair_counts_in_the_uncertainty_and_flags():
