@@ -24,7 +24,6 @@ from harness.runner.suite import suite_path
 
 from .conftest import ROOT
 
-pytestmark = pytest.mark.slow
 
 
 def _toml(d, prefix=""):
