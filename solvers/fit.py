@@ -53,13 +53,13 @@ with ``sum ct_i = 1``, which is eq. 11); the parameters are also reported in
 the paper's units (``k_i = kt_i / R^i`` rad/px^i, ``c_i = ct_i (2 pi)^(1-i)``).
 
 The residuals are those of unprojected rays (each point's ray by the model's
-own formula, :meth:`LensModel.rays`); their Jacobian is by finite
-differences (``least_squares``' 2-point scheme): the poles, the Manhattan
-rotation and the rim pin all depend on the rays, so an analytic Jacobian
-needs, beyond the models' ``unproject_jacobian`` (d ray / d params by
-implicit differentiation of ``project``), the derivative of each curve's
-pole (an eigenvector of its scatter) and of the constrained poles; that
-chain is not written yet.
+own formula, :meth:`LensModel.rays`).  Their Jacobian is exact, in forward
+mode through every term (:meth:`_Problem.fun_jac`, the building blocks in
+:mod:`solvers.jacobian`): the rays' tangents, each pole's by eigenvector
+perturbation, the constrained poles' and the structures' rotations', the
+pixel scale's, the penalty's and the rim pin's; the boards' rows with each
+pose eliminated (Kaufman's variable-projection form: exact gradient).  SciPy
+sees it compressed to ``len(x) + 1`` rows (:func:`compress`).
 """
 from __future__ import annotations
 
@@ -74,30 +74,37 @@ from scipy.spatial.transform import Rotation
 from core.errors import UsageError
 from core.geometry import (
     ARCMIN,
-    align_signs,
     family_labels,
     per_curve_rms,
     point_residuals,
     poles_through,
     rms_arcmin,
     scatter,
-    smallest_eigvec,
-    vanishing_directions,
 )
 from core.lens import MODELS, LensModel, LensSpecError
-from solvers.grid import board_residuals
+from solvers.grid import board_residuals, board_terms
+from solvers.jacobian import (
+    asin_dot_tangent,
+    eigvec_tangent,
+    poles_through_tangent,
+    ray_tangents,
+    rotvec_derivatives,
+    scatter_tangent,
+    theta_tangent,
+)
 from solvers.objective import (
     MERGE_TOL_DEG,
     ORTH_CAP_DEG,
     ORTH_TOL_DEG,
+    SCALE_STEP_PX,
     START_TOL_DEG,
     Packed,
     choose_structures,
     family_directions,
     orthogonal_pairs,
     pair_angles,
-    pixel_scale,
     run_correlation,
+    scale_across,
     structure_directions,
     structure_frame,
 )
@@ -331,6 +338,7 @@ class _Problem:
         self.s0 = 1.0
         self.boards, self.grid_weight = list(boards or ()), float(grid_weight)
         self._grid_key, self._grid, self._poses = None, None, {}
+        self._starts = np.concatenate([[0], np.cumsum(np.bincount(pk.idx, minlength=pk.n_curves))[:-1]])
 
     # -- parameters
     def model_of(self, x):
@@ -345,15 +353,30 @@ class _Problem:
     def nq(self):
         return sum(st.n_params for st in self.structures) if self.hard else 0
 
-    def directions(self, x):
-        """``{family: direction}`` of every constrained family at ``x`` (hard mode)."""
-        d, off = {}, self.nm + self.nc
+    def directions(self, x, tangents=False):
+        """``{family: direction}`` of every constrained family at ``x`` (hard mode); with ``tangents``
+        also ``{family: d direction / d x (3, len(x))}``."""
+        d, dd, off = {}, {}, self.nm + self.nc
         for st, Q0, a0 in zip(self.structures, self.frames, self.alpha0):
             q = x[off:off + st.n_params]
             Q = Q0 @ Rotation.from_rotvec(q[:3]).as_matrix()
-            d.update(structure_directions(st, Q, a0 + q[3:]))
+            alphas = a0 + q[3:]
+            d.update(structure_directions(st, Q, alphas))
+            if tangents:
+                dQ = np.einsum("ij,kjl->kil", Q0, rotvec_derivatives(q[:3]))  # dQ[i] = d Q / d q_i
+                cols = {st.hub: 2, st.partners[0]: 0}
+                if st.fixed90 is not None:
+                    cols[st.partners[st.fixed90]] = 1
+                for f, c in cols.items():
+                    dd[f] = np.zeros((3, len(x)))
+                    dd[f][:, off:off + 3] = dQ[:, :, c].T
+                for k, (j, a) in enumerate(zip(st.free, alphas)):
+                    f = st.partners[j]
+                    dd[f] = np.zeros((3, len(x)))
+                    dd[f][:, off:off + 3] = (math.cos(a) * dQ[:, :, 0] + math.sin(a) * dQ[:, :, 1]).T
+                    dd[f][:, off + 3 + k] = -math.sin(a) * Q[:, 0] + math.cos(a) * Q[:, 1]
             off += st.n_params
-        return d
+        return (d, dd) if tangents else d
 
     def free_analysis(self, x, labels):
         rays, _ = self.model_of(x).rays(self.pk.u, self.pk.v)
@@ -374,61 +397,136 @@ class _Problem:
         self.labels = list(labels)
 
     # -- residuals
-    def terms(self, x):
+    def terms(self, x, tangents=False):
+        """Every term of the objective at ``x`` (a dict); with ``tangents`` also each term's derivative
+        by ``x`` (keys ``d_res``, ``d_orth``, ``d_rim``, ``d_grid``: one more trailing axis)."""
         pk = self.pk
         m = self.model_of(x)
         rays, ok = m.rays(pk.u, pk.v)
-        S = scatter(rays * np.sqrt(self.w[pk.idx])[:, None], pk.idx, pk.n_curves)
-        poles = smallest_eigvec(S)
         out = {"m": m, "rays": rays, "ok": ok}
+        C, N = pk.n_curves, len(pk.u)
+        if tangents:  # the rays' derivatives, of the points, the middle points' neighbours and the rim at once
+            mid = pk.mid
+            D = ray_tangents(self.model_of, x, self.nm + self.nc,
+                             np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], self.rim_u]),
+                             np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, self.rim_v]))
+            dR, dRu, dRv, dRim = D[:N], D[N:N + C], D[N + C:N + 2 * C], D[N + 2 * C:]
+        S = scatter(rays * np.sqrt(self.w[pk.idx])[:, None], pk.idx, C)
+        wS, VS = np.linalg.eigh(S)
+        poles = VS[:, :, 0]
+        if tangents:
+            dS = scatter_tangent(rays, dR, self.w, self._starts)
+            dpoles = eigvec_tangent(wS, VS, dS)
         if self.hard:
-            d = self.directions(x)
+            d, dd = self.directions(x, True) if tangents else (self.directions(x), None)
             con = np.isin(self.fam, list(d))
             if np.any(con):
                 dirs = np.stack([d[f] for f in self.fam[con]])
-                poles[con] = poles_through(S[con], dirs)
+                if tangents:
+                    poles[con], dpoles[con] = poles_through_tangent(S[con], dS[con], dirs,
+                                                                    np.stack([dd[f] for f in self.fam[con]]))
+                else:
+                    poles[con] = poles_through(S[con], dirs)
             out["dirs"] = d
-        poles = align_signs(poles, self.ref_poles)
+        sign = _signs(poles, self.ref_poles)
+        poles = poles * sign[:, None]
         out["poles"] = poles
         res = point_residuals(rays, poles, pk.idx)
         out["res_rad"] = res
+        if tangents:
+            dpoles = dpoles * sign[:, None, None]
+            dres = asin_dot_tangent(rays, poles[pk.idx], dR, dpoles[pk.idx])
         if self.residual == "pixel":
-            scale = pixel_scale(m, pk, rays, poles)
+            ru, _ = m.rays(pk.u[pk.mid] + SCALE_STEP_PX, pk.v[pk.mid])
+            rv, _ = m.rays(pk.u[pk.mid], pk.v[pk.mid] + SCALE_STEP_PX)
+            if tangents:
+                scale, dscale = scale_across(rays[pk.mid], ru, rv, poles, SCALE_STEP_PX,
+                                             (dR[pk.mid], dRu, dRv, dpoles))
+                dres = dres / scale[pk.idx, None] - (res / scale[pk.idx] ** 2)[:, None] * dscale[pk.idx]
+            else:
+                scale = scale_across(rays[pk.mid], ru, rv, poles, SCALE_STEP_PX)
             out["scale"] = scale
             res = res / scale[pk.idx]
         out["res"] = res
+        if tangents:
+            out["d_res"] = dres
         if self.pairs and not self.hard:
-            lab = sorted({f for p in self.pairs for f in p})
-            vd = vanishing_directions(poles * np.sqrt(self.w)[:, None], self.fam, lab, self.ref_vd)
-            out["vd"] = vd
-            ix = {f: k for k, f in enumerate(lab)}
-            out["orth"] = np.array([math.asin(float(np.clip(vd[ix[a]] @ vd[ix[b]], -1, 1)))
-                                    for a, b in self.pairs])
+            self._penalty_terms(out, poles, dpoles if tangents else None)
         if self.fov_deg is not None:
             rr, _ = m.rays(self.rim_u, self.rim_v)
             out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(self.fov_deg) / 2
+            if tangents:
+                out["d_rim"] = theta_tangent(rr, dRim)
         if self.boards:  # the planar-grid term: each board's pose eliminated (solvers.grid); it depends on
             key = x[:self.nm + self.nc].tobytes()  # the lens alone, not on the structures' rotations
-            if key != self._grid_key:
+            if tangents:
+                g = board_terms(m, self.boards, self.residual == "pixel", self._poses,
+                                lambda q: ray_tangents(self.model_of, x, self.nm + self.nc, q[:, 0], q[:, 1]))
+                self._grid_key, self._grid = key, [(r, inv) for r, inv, _ in g]
+                out["d_grid"] = [dr for _, _, dr in g]
+            elif key != self._grid_key:
                 self._grid_key = key
                 self._grid = board_residuals(m, self.boards, pixel=self.residual == "pixel", poses=self._poses)
             out["grid"] = self._grid
         return out
 
-    def fun(self, x):
-        t = self.terms(x)
+    def _penalty_terms(self, out, poles, dpoles):
+        """The penalty mode's vanishing directions (``vd``) and orthogonality residuals (``orth``), with
+        their tangents when ``dpoles`` is given."""
+        lab = sorted({f for p in self.pairs for f in p})
+        sw = np.sqrt(self.w)
+        M = np.stack([(poles * sw[:, None])[self.fam == f].T @ (poles * sw[:, None])[self.fam == f] for f in lab])
+        wM, VM = np.linalg.eigh(M)
+        vd = VM[:, :, 0]
+        sign = _signs(vd, self.ref_vd)
+        vd = vd * sign[:, None]
+        out["vd"] = vd
+        ix = {f: k for k, f in enumerate(lab)}
+        ia = [ix[a] for a, _ in self.pairs]
+        ib = [ix[b] for _, b in self.pairs]
+        out["orth"] = np.arcsin(np.clip(np.sum(vd[ia] * vd[ib], 1), -1, 1))
+        if dpoles is not None:
+            dM = np.stack([np.einsum("ci,cjt->ijt", (poles * self.w[:, None])[self.fam == f], dpoles[self.fam == f])
+                           for f in lab])
+            dM = dM + np.swapaxes(dM, 1, 2)
+            dvd = eigvec_tangent(wM, VM, dM) * sign[:, None, None]
+            out["d_orth"] = asin_dot_tangent(vd[ia], vd[ib], dvd[ia], dvd[ib])
+
+    def _weights(self):
+        """The weight of each part of the residual vector, in the order of :meth:`fun`."""
         N = len(self.pk.u)
-        parts = [t["res"] * np.sqrt(self.w[self.pk.idx])]
+        return (np.sqrt(self.w[self.pk.idx]), self.mweight * math.sqrt(N) / self.s0,
+                self.fov_weight * math.sqrt(N / len(self.rim_u)) / self.s0, self.grid_weight)
+
+    def fun(self, x):
+        """The residual vector: the curves' points, the penalty's pairs, the rim pin, the boards' corners."""
+        return self._stack(self.terms(x), "")
+
+    def fun_jac(self, x):
+        """The residual vector and its exact Jacobian (forward mode through :meth:`terms`)."""
+        t = self.terms(x, tangents=True)
+        return self._stack(t, ""), self._stack(t, "d_")
+
+    def _stack(self, t, d):
+        wp, wo, wr, wg = self._weights()
+        cols = () if not d else (len(t["d_res"][0]) if len(t["d_res"]) else 0,)
+        parts = [t[d + "res"] * (wp[:, None] if d else wp)]
         if "orth" in t:
-            parts.append(self.mweight * math.sqrt(N) * t["orth"] / self.s0)
+            parts.append(wo * t[d + "orth"])
         if self.fov_deg is not None:
-            parts.append(self.fov_weight * math.sqrt(N / len(self.rim_u)) * t["rim"] / self.s0)
+            parts.append(wr * t[d + "rim"])
         if "grid" in t:
-            parts += [self.grid_weight * r.ravel() for r, _ in t["grid"]]
+            parts += [wg * (r.reshape(-1, *cols)) for r in (t["d_grid"] if d else [r for r, _ in t["grid"]])]
         return np.concatenate(parts)
 
     def solve(self, xm, bounds_of, tol, max_nfev, q=None):
-        """Least squares from the model part ``xm`` (+ centre), the structures' parameters from ``q`` or 0."""
+        """Least squares from the model part ``xm`` (+ centre), the structures' parameters from ``q`` or 0.
+
+        SciPy's trust-region method is given the exact Jacobian in a compressed form of the same
+        problem (:func:`compress`: ``len(x) + 1`` residuals with the same sum of squares, gradient and
+        ``J^T J`` at every ``x``, so the same steps); the solution carries the true residuals and
+        Jacobian.
+        """
         x = np.concatenate([xm[:self.nm + self.nc] if len(xm) >= self.nm + self.nc else
                             np.concatenate([xm, np.zeros(self.nc)]), np.zeros(self.nq) if q is None else q])
         lo, hi = bounds_of(self.nm, self.nc, self.nq)
@@ -444,8 +542,59 @@ class _Problem:
         self.ref_poles, self.ref_vd = t["poles"], t.get("vd")
         if self.residual == "pixel":
             self.s0 = float(np.median(t["scale"]))
-        return least_squares(self.fun, x, method="trf", x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
-                             max_nfev=max_nfev, bounds=bounds)
+        return least_squares_exact(self.fun_jac, x, bounds, tol, max_nfev)
+
+
+def least_squares_exact(fun_jac, x0, bounds, tol, max_nfev):
+    """SciPy's trust-region least squares of ``fun_jac(x) -> (residuals, exact Jacobian)``.
+
+    The optimiser sees the compressed problem (:func:`compress`), the same steps at a fraction of the
+    cost; the solution carries the true residuals (``fun``) and Jacobian (``jac``).
+    """
+    memo = {}
+
+    def at(xv):
+        key = xv.tobytes()
+        if key not in memo:
+            memo.clear()
+            f, J = fun_jac(xv)
+            memo[key] = (f, J, *compress(f, J))
+        return memo[key]
+
+    sol = least_squares(lambda xv: at(xv)[2], x0, jac=lambda xv: at(xv)[3], method="trf", x_scale="jac",
+                        ftol=tol, xtol=tol, gtol=tol, max_nfev=max_nfev, bounds=bounds)
+    sol.fun, sol.jac = at(sol.x)[:2]
+    return sol
+
+
+def compress(f, J, rel_floor=1e-15):
+    """A problem of ``p + 1`` residuals equivalent to ``(f, J)`` (``J`` ``(n, p)``) for a Gauss-Newton method.
+
+    ``(f~, J~)`` with ``J~^T J~ = J^T J``, ``J~^T f~ = J^T f`` and ``|f~| = |f|``: the trust-region
+    steps, the predicted and actual reductions and the convergence tests are those of the full problem,
+    and the optimiser's factorisation costs ``p^3`` instead of ``n p^2``.  Built from the eigenvectors of
+    the column-scaled ``J^T J`` (directions below ``rel_floor`` of its largest eigenvalue carry no
+    gradient and are left at zero).
+    """
+    d = np.linalg.norm(J, axis=0)
+    d = np.where(d > 0, d, 1.0)
+    Js = J / d
+    lam, V = np.linalg.eigh(Js.T @ Js)
+    keep = lam > rel_floor * max(float(lam[-1]), 1e-300)
+    sq = np.sqrt(np.where(keep, lam, 0.0))
+    Jt = (sq[:, None] * V.T) * d[None, :]
+    head = np.where(keep, (V.T @ (Js.T @ f)) / np.where(keep, sq, 1.0), 0.0)
+    tail = math.sqrt(max(float(f @ f) - float(head @ head), 0.0))
+    return np.concatenate([head, [tail]]), np.vstack([Jt, np.zeros((1, J.shape[1]))])
+
+
+def _signs(vecs, ref):
+    """The signs (+-1 per row) that turn ``vecs`` the way of ``ref`` (:func:`core.geometry.align_signs`)."""
+    if ref is None or ref.shape != vecs.shape:
+        return np.ones(len(vecs))
+    s = np.sign(np.sum(vecs * ref, axis=1))
+    s[s == 0] = 1.0
+    return s
 
 
 #: function evaluations of each release fit (from the final solution; the test needs where the released
@@ -797,7 +946,7 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         starts.append({"start_fov_deg": float(nominal_fov_deg) if x0 is None else None, "cost": float(sol.cost),
                        "completed": bool(sol.status > 0), "kept": True})
     x_sol = sol.x
-    if prob.structures:
+    if prob.hard:
         # re-anchor the structures' frames at the kept solution (for the robust rounds and the report)
         d = prob.directions(x_sol)
         labels = family_labels(prob.fam)

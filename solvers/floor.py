@@ -7,10 +7,10 @@ than this member.  :func:`metrics.accuracy.approximation_floor` scores it.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from core.geometry import disc_grid, field_angle
-from solvers.fit import build_lens, family_class, start_vector, vector_bounds
+from solvers.fit import build_lens, family_class, least_squares_exact, start_vector, vector_bounds
+from solvers.jacobian import ray_tangents
 
 
 def best_member(true_lens, family, n=64, refine_centre=True):
@@ -64,9 +64,10 @@ def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True,
         pp = (cx + R * x[nm], cy + R * x[nm + 1]) if refine_centre else (cx, cy)
         return cls.from_vector(x[:nm], image_size, pp, R)
 
-    def fun(x):
+    def fun_jac(x):  # the rays' exact tangents (solvers.jacobian.ray_tangents)
         b, _ = model_of(x).rays(px[:, 0], px[:, 1])
-        return np.nan_to_num(b - a, nan=2.0).ravel()
+        J = ray_tangents(model_of, x, len(x), px[:, 0], px[:, 1]).reshape(-1, len(x))
+        return np.nan_to_num(b - a, nan=2.0).ravel(), J
 
     bounds = vector_bounds(cls, nm)
     if bounds is None:
@@ -75,6 +76,5 @@ def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True,
         k = len(x0) - nm
         bounds = (np.concatenate([bounds[0], [-np.inf] * k]), np.concatenate([bounds[1], [np.inf] * k]))
         x0 = np.clip(x0, bounds[0] + np.where(np.isfinite(bounds[0]), 1e-9, 0), bounds[1])
-    sol = least_squares(fun, x0, method="trf", x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
-                        bounds=bounds, max_nfev=max_nfev)
+    sol = least_squares_exact(fun_jac, x0, bounds, tol, max_nfev)
     return model_of(sol.x), sol, nm

@@ -310,19 +310,84 @@ def board_residuals(model, boards, pixel=True, poses=None):
     ``invalid``).  ``poses``: a dict kept between calls, each board's last
     pose (the start of its next fit).  Returns a list of ``(residual, invalid count)``.
     """
+    return [(r, inv) for r, inv, _ in board_terms(model, boards, pixel, poses)]
+
+
+def board_terms(model, boards, pixel=True, poses=None, tangents=None):
+    """:func:`board_residuals` and, with ``tangents`` (pixels ``(M, 2)`` -> ``d ray / d x`` ``(M, 3, T)``),
+    each board's residual tangent ``(n, 2, T)`` with its pose eliminated (:func:`_eliminated_tangent`).
+
+    Returns a list of ``(residual, invalid count, tangent or None)``.
+    """
+    T = None if tangents is None else tangents(np.zeros((0, 2))).shape[2]
     out = []
     for k, b in enumerate(boards):
         r0, ok, s = corner_scale(lambda q: model.unproject(q), b.corners)
         if not pixel:
             s = np.ones_like(s)
         res = np.zeros((len(b.corners), 2))
+        dres = None if T is None else np.zeros((len(b.corners), 2, T))
         if np.count_nonzero(ok) >= 6:
             Rb, tb, res_ok = fit_pose(r0[ok], b.ij[ok], s[ok], start=None if poses is None else poses.get(k))
             res[ok] = res_ok
             if poses is not None:
                 poses[k] = (Rb, tb)
-        out.append((res, int(np.count_nonzero(~ok))))
+            if T is not None:
+                dres[ok] = _eliminated_tangent(model, b.corners[ok], b.ij[ok], r0[ok], s[ok], (Rb, tb), pixel,
+                                               tangents)
+        out.append((res, int(np.count_nonzero(~ok)), dres))
     return out
+
+
+def _eliminated_tangent(model, q, ij, r, s, pose, pixel, tangents, step=SCALE_STEP_PX):
+    """Tangent ``(n, 2, T)`` of one board's residuals, its pose eliminated (variable projection).
+
+    The residuals' tangent at the fitted pose, less its projection on the pose's own six directions
+    (Kaufman's form of the variable-projection Jacobian): the gradient of the sum of squares it gives is
+    exact (the pose is optimal), the second-order term of the pose's response is left out.
+    """
+    n = len(q)
+    D = tangents(np.vstack([q, q + [step, 0.0], q + [0.0, step]]))
+    d0, du, dv = D[:n], D[n:2 * n], D[2 * n:]
+    T = D.shape[2]
+    ds = np.zeros((n, T))
+    if pixel:
+        ru, _ = model.unproject(q + [step, 0.0])
+        rv, _ = model.unproject(q + [0.0, step])
+        a, c = ru - r, rv - r
+        cr = np.cross(a, c)
+        ncr = np.linalg.norm(cr, axis=1)
+        dcr = _cross_t(du - d0, c[:, :, None]) + _cross_t(a[:, :, None], dv - d0)
+        good = np.isfinite(ncr) & (ncr > 0)
+        ds[good] = (s[good] / (2 * ncr[good] ** 2))[:, None] * np.einsum("ni,nit->nt", cr[good], dcr[good])
+    R, t = pose
+    p = np.column_stack([ij, np.zeros(n)]) @ R.T + t
+    rp = np.einsum("ni,ni->n", r, p)
+    e1, e2 = _tangent_basis(r)
+    ax = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
+    nc = np.linalg.norm(np.cross(r, ax), axis=1)
+    dc = _cross_t(d0, ax[:, :, None])
+    de1 = (dc - e1[:, :, None] * np.einsum("ni,nit->nt", e1, dc)[:, None, :]) / nc[:, None, None]
+    de2 = _cross_t(d0, e1[:, :, None]) + _cross_t(r[:, :, None], de1)
+    E, dE = np.stack([e1, e2], 1), np.stack([de1, de2], 1)  # (n, 2, 3), (n, 2, 3, T)
+    w = 1.0 / s
+    ep = np.einsum("nki,ni->nk", E, p)
+    res = ep / rp[:, None] * w[:, None]
+    drp = np.einsum("nit,ni->nt", d0, p)
+    dx = (np.einsum("nkit,ni->nkt", dE, p) / rp[:, None, None]
+          - (ep / rp[:, None] ** 2)[:, :, None] * drp[:, None, :]) * w[:, None, None] \
+        - res[:, :, None] * (ds / s[:, None])[:, None, :]
+    G = (E - (ep / rp[:, None])[:, :, None] * r[:, None, :]) / rp[:, None, None] * w[:, None, None]
+    Jp = np.concatenate([np.cross((p - t)[:, None, :], G), G], 2).reshape(-1, 6)
+    Jx = dx.reshape(-1, T)
+    A = Jp.T @ Jp
+    Jx = Jx - Jp @ np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), Jp.T @ Jx)
+    return Jx.reshape(n, 2, T)
+
+
+def _cross_t(a, b):
+    """Cross product along axis 1 of arrays ``(n, 3, T)`` (either may have ``T = 1``)."""
+    return np.moveaxis(np.cross(np.moveaxis(a, 1, -1), np.moveaxis(b, 1, -1)), -1, 1)
 
 
 def grid_chi2(lens, boards, inflate=1.0):

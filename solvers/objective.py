@@ -100,15 +100,34 @@ def pixel_scale(model, pk, rays, poles, step=SCALE_STEP_PX):
     (n_curves,) float, rad/px
     """
     m = pk.mid
-    r0 = rays[m]
     ru, _ = model.rays(pk.u[m] + step, pk.v[m])
     rv, _ = model.rays(pk.u[m], pk.v[m] + step)
+    return scale_across(rays[m], ru, rv, poles, step)
+
+
+def scale_across(r0, ru, rv, poles, step=SCALE_STEP_PX, tangents=None):
+    """:func:`pixel_scale` from the rays at the middle points ``r0`` and one ``step`` right (``ru``) and
+    down (``rv``); with ``tangents = (dr0, dru, drv, dpoles)`` (each ``(C, 3, T)``) also its tangent
+    ``(C, T)`` (that of the filled median where the scale is undefined)."""
     gu = np.sum((ru - r0) * poles, axis=1)
     gv = np.sum((rv - r0) * poles, axis=1)
     s = np.hypot(gu, gv) / step
     good = np.isfinite(s) & (s > 0)
     fill = float(np.median(s[good])) if np.any(good) else 1.0
-    return np.where(good, s, fill)
+    out = np.where(good, s, fill)
+    if tangents is None:
+        return out
+    dr0, dru, drv, dn = tangents
+    dgu = np.einsum("cit,ci->ct", dru - dr0, poles) + np.einsum("ci,cit->ct", ru - r0, dn)
+    dgv = np.einsum("cit,ci->ct", drv - dr0, poles) + np.einsum("ci,cit->ct", rv - r0, dn)
+    ds = (gu[:, None] * dgu + gv[:, None] * dgv) / np.maximum(np.hypot(gu, gv), 1e-300)[:, None] / step
+    if not np.all(good):
+        g = np.nonzero(good)[0]
+        order = g[np.argsort(s[g], kind="stable")]
+        mid = order[[(len(g) - 1) // 2, len(g) // 2]] if len(g) else []
+        dfill = np.mean(ds[mid], axis=0) if len(g) else np.zeros(ds.shape[1])
+        ds[~good] = dfill
+    return out, ds
 
 
 def run_correlation(res, idx):
