@@ -263,6 +263,12 @@ def _solve(solver, curves, nominal_fov_deg, max_points_per_curve, prior=None, **
     return registry.solve(solver, curves=curves, **opts)
 
 
+def _model_vector(res):
+    """The model part of a fit's vector (the start of a refit near it)."""
+    d = res.diagnostics
+    return list(d["x"][:int(d["x_layout"]["model"])])
+
+
 def combine_circles(found):
     """One camera's image circle from the circles measured in several of its photos.
 
@@ -298,7 +304,7 @@ def combine_circles(found):
 
 def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
               fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
-              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0) -> Calibration:
+              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0, progress=None) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
 
     Parameters
@@ -362,6 +368,9 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         Checkerboards already found (the detection is skipped; with curves too).
     seed : int
         Seed of the RANSAC steps and of the held-out split.
+    progress : callable, optional
+        Called with a short line as each step begins (the circle, the lines, the boards, each family's
+        fit, each held-out fold, the release test, the uncertainty): the command's progress display.
 
     Returns
     -------
@@ -383,18 +392,21 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     if fov_deg is not None and not (0 < float(fov_deg) <= 360 and float(fov_tol_deg) > 0):
         raise UsageError(f"--fov must be in (0, 360] deg with a tolerance > 0, got {fov_deg} +- {fov_tol_deg}")
     nominal = nominal_fov_deg if nominal_fov_deg is not None else fov_deg
+    note = progress or (lambda step: None)
     t = {}
     t0 = time.perf_counter()
     spec = circle_spec(circle)
     circ, method, measured, flags = None, None, None, []
     if images is not None and spec is not None and (curves is None or isinstance(spec, tuple) or spec == "tangent"
                                                     or curves.circle is None):
+        note("image circle")
         circ, method, measured, flags = combine_circles([find_circle(im, spec, seed) for im in images])
     t["circle_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     extracted = curves is None
     if extracted:
+        note(f"lines of {len(images)} photo{'s' if len(images) > 1 else ''}")
         kw = {} if nominal is None else {"fov_deg": float(nominal)}
         full_frame = method == "full-frame"
         sets = [extract.extract_curves(im, circ, min_length_px=min_length_px, seed=seed, mode=mode,
@@ -414,6 +426,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
     if not boards and (observe if grid is None else grid) and images is not None and extracted:
         t0 = time.perf_counter()
+        note("checkerboards")
         for k, im in enumerate(images):
             found, log = detect_boards(im, group=k)
             boards += found
@@ -475,6 +488,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
                 continue
             got = {}
             for i in cands:
+                note(f"held-out fold: photo {g + 1} of {cs.n_groups} left out, {rows[i]['solver']}")
                 try:
                     res, _, _ = fit(train, rows[i]["solver"], refine_centre=centre_free,
                                     **({"boards": tb} if boards else {}))
@@ -497,7 +511,8 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     def select(cs):
         """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
         rows, fits, errors = [], [], []
-        for name in CANDIDATES:
+        for k, name in enumerate(CANDIDATES):
+            note(f"family {k + 1} of {len(CANDIDATES)}: {name}")
             try:
                 res, fitted, held = fit(cs, name, refine_centre=centre_free)
             except UsageError as e:
@@ -537,6 +552,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     def run(cs):
         if solver == AUTO:
             return select(cs)
+        note(f"fit {solver}")
         return (*fit(cs), None)
 
     t0 = time.perf_counter()
@@ -572,8 +588,10 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
             # the release test of the enforced orthogonal pairs, on the final fit (refitted: the same
             # inputs give the same lens; auto's families are fitted with the centre as select fits it)
             again = {} if auto is None else {"refine_centre": centre_free}
+            note("release test of the orthogonal pairs")
             rel, _, _ = fit(curves, res.diagnostics.get("chosen_solver") or solver, release=True, **again)
             res.diagnostics["release_tests"] = rel.diagnostics.get("release_tests", [])
+        note("uncertainty")
         if auto is None:
             obs = measure(res, fitted)
             obs.update(second_opinion(solver, res, obs["residual_correlation"],

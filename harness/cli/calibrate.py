@@ -98,6 +98,8 @@ def register(sub):
     p.add_argument("--refine", action="store_true",
                    help="after the fit, re-split/merge/group the curves with the fitted lens and fit again")
     p.add_argument("--no-correct", action="store_true", help="do not write corrected images")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress line on stderr (shown only on a terminal: the step running and the time)")
     p.add_argument("--seed", type=int, default=D["seed"], help="seed of the RANSAC steps (default 0)")
     p.add_argument("--export", metavar="FORMAT[,FORMAT]",
                    help="also write the lens for other tools beside model.json (python -m harness lens --export): "
@@ -141,11 +143,12 @@ def write_corrected(img, lens_model, out):
 
 def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
-              refine=False, correct=True, seed=0) -> dict:
+              refine=False, correct=True, seed=0, progress=None) -> dict:
     """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
 
     ``image_paths``: one path, or the paths of several photos of one camera
     (one lens; ``lines.png`` shows the first, ``lines_<k>.png`` the others).
+    ``progress``: called with each step's name (:func:`solvers.pipeline.calibrate`).
     Returns the diagnostics dict (also written to ``out``)."""
     paths = [image_paths] if isinstance(image_paths, (str, os.PathLike)) else list(image_paths)
     t0 = time.perf_counter()
@@ -164,7 +167,7 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     cal = pipeline.calibrate(images=None if curves is not None else imgs, image=img if curves is not None else None,
                              curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
                              fov_tol_deg=fov_tol_deg, nominal_fov_deg=start_fov_deg, min_length_px=min_length_px,
-                             max_points_per_curve=max_points_per_curve, refine=refine, seed=seed)
+                             max_points_per_curve=max_points_per_curve, refine=refine, seed=seed, progress=progress)
     t = {"read_s": read_s, **cal.timings}
     curves, circ = cal.curves, cal.circle
 
@@ -189,6 +192,8 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
             "lens": cal.lens.to_dict(), "observability": cal.observability, "flags": cal.flags,
             "status": "flagged" if cal.flagged else "ok"}
     if correct:
+        if progress:
+            progress("corrected images")
         t0 = time.perf_counter()
         try:
             diag["corrected"] = write_corrected(img, cal.lens, out)
@@ -201,12 +206,33 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     return diag
 
 
+def progress_line(enabled=True):
+    """``(note, close)``: a one-line display on stderr of the step running, the steps done and the time
+    (a tqdm bar, as ``run`` shows; only on a terminal, so that logs and tests see no extra line)."""
+    if not enabled or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, desc="calibrate", unit="step", file=sys.stderr, dynamic_ncols=True, leave=False,
+               bar_format="{desc} [{n_fmt} steps, {elapsed}]")
+
+    def note(step):
+        bar.set_description_str(f"calibrate: {step}", refresh=False)
+        bar.update(1)
+
+    return note, bar.close
+
+
 def run(args) -> int:
     exports = lens_cli.parse_exports(args.export) if args.export else []
-    d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
-                  fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
-                  min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
-                  refine=args.refine, correct=not args.no_correct, seed=args.seed)
+    note, close = progress_line(not args.no_progress)
+    try:
+        d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
+                      fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
+                      min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
+                      refine=args.refine, correct=not args.no_correct, seed=args.seed, progress=note)
+    finally:
+        close()
     f = d["fit"]
     rms = f.get("residual_rms_arcmin")
     print(f"calibrate: {d['lines']['n_curves']} curves in {len(d['lines']['families']) - (1 if '-1' in d['lines']['families'] else 0)}"
