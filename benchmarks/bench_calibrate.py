@@ -126,6 +126,16 @@ def _run(tree, imgs, tmp, tag, threads):
         raise RuntimeError(f"{tag}: {p.stderr.strip().splitlines()[-1:] or p.returncode}")
     r = json.load(open(prof + ".json"))
     r["model"] = str(Path(out) / "model.json")
+    try:
+        d = json.load(open(Path(out) / "diagnostics.json"))
+        sel = (d.get("fit") or {}).get("selection") or {}
+        r["result"] = {"chosen": (d.get("fit") or {}).get("chosen_solver"),
+                       "residual_arcmin": (d.get("fit") or {}).get("residual_rms_arcmin"),
+                       "2sigma_px": (d.get("observability") or {}).get("uncertainty_px_2sigma"),
+                       "flags": len(d.get("flags") or []),
+                       "heldout": [round(c["heldout"], 3) for c in sel.get("candidates", []) if "heldout" in c]}
+    except (OSError, ValueError, KeyError, TypeError):
+        r["result"] = None
     r["stderr_tail"] = p.stderr.strip().splitlines()[-2:]
     return r
 
@@ -185,7 +195,7 @@ def main():
                 for f, s in res[c]["families"]:
                     fams[f] = fams.get(f, 0.0) + s
                 print(f"fits by family ({c}): " + ", ".join(f"{f} {s:.2f}" for f, s in fams.items()))
-                print(f"exit ({c}): {res[c]['rc']}; {' | '.join(res[c]['stderr_tail'])[:300]}")
+                print(f"exit ({c}): {res[c]['rc']}; result: {res[c].get('result')}")
             if len(cols) == 2:
                 print(f"ratio base / new: {res['base']['wall'] / res['new']['wall']:.2f}x wall, "
                       f"{res['base']['cpu'] / res['new']['cpu']:.2f}x CPU")

@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -322,13 +322,13 @@ def _seed_pairs(pairs, labels, fam, fam_group):
 class _Problem:
     """The least-squares problem of one fit: the lens, the centre and the structures' rotations."""
 
-    def __init__(self, cls, pk, image_size, circle, nm, refine_centre, residual, fov_deg, fov_weight,
-                 manhattan_mode, manhattan_weight, boards=(), grid_weight=1.0):
+    def __init__(self, cls, pk, image_size, circle, nm, o):
         self.cls, self.pk, self.image_size = cls, pk, image_size
         self.cx0, self.cy0, self.R = circle
-        self.nm, self.nc = nm, (2 if refine_centre else 0)
-        self.residual, self.fov_deg, self.fov_weight = residual, fov_deg, fov_weight
-        self.mode, self.mweight = manhattan_mode, manhattan_weight
+        self.nm, self.nc = nm, (2 if o.refine_centre else 0)
+        self.residual, self.fov_deg, self.fov_weight = o.residual, o.fov_deg, o.fov_weight
+        self.mode, self.mweight = o.manhattan_mode, o.manhattan_weight
+        boards, grid_weight = o.boards, o.grid_weight
         self.rim_u, self.rim_v = _rim_points(self.cx0, self.cy0, self.R)
         self.w = np.ones(pk.n_curves)
         self.fam = pk.families.copy()
@@ -407,7 +407,7 @@ class _Problem:
         C, N = pk.n_curves, len(pk.u)
         if tangents:  # the rays' derivatives, of the points, the middle points' neighbours and the rim at once
             mid = pk.mid
-            D = ray_tangents(self.model_of, x, self.nm + self.nc,
+            D = ray_tangents(self.model_of, x, (self.nm, self.nc, self.R),
                              np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], self.rim_u]),
                              np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, self.rim_v]))
             dR, dRu, dRv, dRim = D[:N], D[N:N + C], D[N + C:N + 2 * C], D[N + 2 * C:]
@@ -461,7 +461,7 @@ class _Problem:
             key = x[:self.nm + self.nc].tobytes()  # the lens alone, not on the structures' rotations
             if tangents:
                 g = board_terms(m, self.boards, self.residual == "pixel", self._poses,
-                                lambda q: ray_tangents(self.model_of, x, self.nm + self.nc, q[:, 0], q[:, 1]))
+                                lambda q: ray_tangents(self.model_of, x, (self.nm, self.nc, self.R), q[:, 0], q[:, 1]))
                 self._grid_key, self._grid = key, [(r, inv) for r, inv, _ in g]
                 out["d_grid"] = [dr for _, _, dr in g]
             elif key != self._grid_key:
@@ -603,31 +603,20 @@ def _signs(vecs, ref):
 RELEASE_NFEV = 15
 
 
-def release_pairs(prob, x, cost, pairs, sizes, fam_group, names, bounds_of, tol, lens_at,
-                  orth_tol_deg=ORTH_TOL_DEG, orth_cap_deg=ORTH_CAP_DEG, max_nfev=RELEASE_NFEV):
+def release_pairs(f, x, cost, pairs, sizes, max_nfev=RELEASE_NFEV):
     """The release test of every enforced orthogonal pair: is it orthogonal at a lens that does not assume it?
 
     The check at the constrained solution alone cannot see a false pair: the
-    lens fitted with the constraint bends until the pair looks orthogonal
-    (measured: the target render at tilt3, the room's x axis and the board's
-    columns, 93.0 deg apart, look 88.3-89.1 deg at the constrained lens).  So
-    for each pair of ``prob.pairs`` the structures are chosen again from the
-    other candidate ``pairs`` (:func:`solvers.objective.choose_structures`), the
-    fit is rerun from ``x`` for ``max_nfev`` evaluations, and the pair is
-    judged at that lens by the rule that chose it
-    (:func:`solvers.objective.orthogonal_pairs`: within ``max(orth_tol_deg,
-    3 sigma)`` of 90 deg), ``sigma`` including the released lens's own
-    uncertainty (:func:`_angle_sd`: a release that frees the scale frees the
-    angle, and an angle the data cannot fix contradicts nothing).  Further
-    from 90 deg, the pair is ``contradicted``.
-
-    The test only reports: the fit keeps its pairs.  Dropping the
-    contradicted pair and fitting again was tried and reverted: on real
-    ``imgBack1`` with ``kannala_brandt+manhattan`` it turned a flagged 4.0 px
-    lens into an unflagged 9.2 px one.  What a contradicted pair can cost is
-    stated instead: the released lens (``lens_at(x)``) goes beside the row,
-    and the pipeline counts its distance in the uncertainty.  ``prob`` is left
-    as it was.
+    lens fitted with the constraint bends until the pair looks orthogonal.  So
+    for each enforced pair of the fit ``f`` the structures are chosen again
+    from the other candidate ``pairs`` (``sizes``: the families' curve counts),
+    the fit is rerun from ``x`` for ``max_nfev`` evaluations and the pair
+    judged there by the rule that chose it (:func:`solvers.objective.orthogonal_pairs`),
+    ``sigma`` including the released lens's own uncertainty (:func:`_angle_sd`:
+    an angle the data cannot fix contradicts nothing).  Further from 90 deg,
+    the pair is ``contradicted``.  The test only reports (the fit keeps its
+    pairs); the released lens goes beside the row, and the pipeline counts its
+    distance in the uncertainty.  ``f.prob`` is left as it was.
 
     Returns
     -------
@@ -635,6 +624,8 @@ def release_pairs(prob, x, cost, pairs, sizes, fam_group, names, bounds_of, tol,
     the release gains, ``2 (cost - cost_released) / (s^2 F)``, ``F`` the residuals' correlation),
     ``contradicted``, ``nfev``, and for a contradicted pair ``released_lens`` (a lens dict or None).
     """
+    prob, names, fam_group, o = f.prob, f.names, f.fam_group, f.o
+    orth_tol_deg, orth_cap_deg = o.orth_tol_deg, o.orth_cap_deg
     saved = (prob.structures, prob.pairs, prob.frames, prob.alpha0, prob.labels)
     labels = list(prob.labels)
     pos = {f: k for k, f in enumerate(labels)}
@@ -644,7 +635,7 @@ def release_pairs(prob, x, cost, pairs, sizes, fam_group, names, bounds_of, tol,
         for p in sorted(saved[1]):
             structures = choose_structures(sorted(set(pairs) - {p}), sizes, fam_group)
             prob.set_structures(x, structures, sorted({q for st in structures for q in st.pairs()}), labels)
-            s2 = prob.solve(x, bounds_of, tol, max_nfev)
+            s2 = prob.solve(x, f.bounds_of, o.tol, max_nfev)
             var = max(float(np.mean(prob.terms(s2.x)["res"] ** 2)), 1e-30)
             v, sig, _ = prob.free_analysis(s2.x, labels)
             a, b = sorted((pos[p[0]], pos[p[1]]))
@@ -658,7 +649,7 @@ def release_pairs(prob, x, cost, pairs, sizes, fam_group, names, bounds_of, tol,
                  "chi2": 2.0 * (float(cost) - float(s2.cost)) / (var * F), "contradicted": bad,
                  "nfev": int(s2.nfev)}
             if bad:
-                L = lens_at(s2.x)
+                L = f.lens_at(s2.x)
                 r["released_lens"] = None if L is None else L.to_dict()
             out.append(r)
     finally:
@@ -728,13 +719,151 @@ MULTISTART_PROBE_NFEV = 8
 MULTISTART_GAIN = 1e-6
 
 
-def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, refine_centre=False, robust=False,
-               nominal_fov_deg=185.0, manhattan_mode="constrained", manhattan_weight=1.0, fov_weight=1.0,
-               max_points_per_curve=None, x0=None, max_nfev=400, robust_rounds=4, robust_scale=3.0,
-               tol=1e-12, residual=None, start_fovs_deg=None, orth_tol_deg=ORTH_TOL_DEG,
-               orth_cap_deg=ORTH_CAP_DEG, merge_tol_deg=MERGE_TOL_DEG, start_tol_deg=START_TOL_DEG,
-               max_structure_rounds=5, reject_rim=True, boards=None, grid_weight=1.0,
-               grid_correlated=True, release_test=False) -> FitResult:
+@dataclass
+class FitOptions:
+    """How :func:`fit_curves` fits (every field has the default the fit uses).
+
+    Attributes
+    ----------
+    manhattan : bool
+        Use the structure constraints: orthogonality between families whose
+        directions are orthogonal at the solution (the module docstring:
+        merged families, a Manhattan triple, an Atlanta world or one plane's
+        pair, chosen and rechecked until stable).
+    manhattan_mode : {"constrained", "penalty"}
+        ``"constrained"``: each structure's directions built from a rotation
+        (and free angles) fitted with the lens, every curve of those families
+        on the best great circle *through* its family's direction.
+        ``"penalty"``: free poles and ``manhattan_weight * sqrt(N) * asin(v_a . v_b)``
+        per chosen pair.
+    fov_deg, fov_weight : float or None, float
+        Pin theta at the image circle to ``fov_deg / 2`` (16 rim points, weight
+        ``fov_weight * sqrt(N / 16)`` each).
+    refine_centre : bool
+        Fit the principal point jointly (else it is the circle's centre).
+    robust, robust_rounds, robust_scale : bool, int, float
+        Cauchy weights per curve (IRLS on each curve's RMS, scale
+        ``robust_scale`` x the median curve RMS), ``robust_rounds`` rounds.
+    nominal_fov_deg : float
+        Field of view of the (first) equidistant-like start.
+    max_points_per_curve : int or None
+        Keep at most this many points per curve (evenly spaced).
+    x0 : sequence or None
+        Start vector of the model part (``to_vector(R)``); no multi-start then.
+    residual : {"pixel", "angle"} or None
+        Each curve's great-circle residuals in px across it
+        (:func:`solvers.objective.pixel_scale`: a common scaling of the field
+        angles does not lower it) or the paper's radians; None: ``"pixel"``
+        with the structure constraints, ``"angle"`` without (the paper's own
+        solvers keep the paper's objective exactly).
+    start_fovs_deg : sequence of float or None
+        The multi-start's other nominal fields of view (default
+        :data:`MULTISTART_FOVS_DEG`; ``()`` for one start), each probed with
+        :data:`MULTISTART_PROBE_NFEV` evaluations and finished only while below
+        the best.
+    orth_tol_deg, orth_cap_deg, merge_tol_deg, start_tol_deg : float
+        The structure tolerances (:mod:`solvers.objective`).
+    max_structure_rounds : int
+        Most refits while the chosen constraints change.
+    reject_rim : bool
+        Leave out rim arcs (:func:`rim_arcs`).
+    boards, grid_weight : list of solvers.grid.Board or None, float
+        Checkerboards whose corners join the fit (each pose eliminated,
+        :func:`solvers.grid.board_residuals`), both residual components times
+        ``grid_weight``.
+    grid_correlated : bool
+        With boards: once the structures are chosen, the grid's weight times
+        ``sqrt(F)`` (``F`` the curves' residual correlation,
+        :func:`solvers.objective.run_correlation`) and fit again.
+    release_test : bool
+        With constrained structures: each enforced pair released in turn at the
+        solution and judged there (:func:`release_pairs`, in
+        ``diagnostics["release_tests"]``; the fit unchanged).
+    max_nfev, tol : int, float
+        The optimiser's budget and tolerances.
+    """
+
+    manhattan: bool = False
+    manhattan_mode: str = "constrained"
+    manhattan_weight: float = 1.0
+    fov_deg: float | None = None
+    fov_weight: float = 1.0
+    refine_centre: bool = False
+    robust: bool = False
+    robust_rounds: int = 4
+    robust_scale: float = 3.0
+    nominal_fov_deg: float = 185.0
+    max_points_per_curve: int | None = None
+    x0: object = None
+    residual: str | None = None
+    start_fovs_deg: object = None
+    orth_tol_deg: float = ORTH_TOL_DEG
+    orth_cap_deg: float = ORTH_CAP_DEG
+    merge_tol_deg: float = MERGE_TOL_DEG
+    start_tol_deg: float = START_TOL_DEG
+    max_structure_rounds: int = 5
+    reject_rim: bool = True
+    boards: object = None
+    grid_weight: float = 1.0
+    grid_correlated: bool = True
+    release_test: bool = False
+    max_nfev: int = 400
+    tol: float = 1e-12
+
+    def checked(self):
+        """These options with ``residual`` resolved; UsageError for a mode or residual the fit has not."""
+        if self.manhattan_mode not in ("constrained", "penalty"):
+            raise UsageError(f"manhattan_mode must be 'constrained' or 'penalty', got {self.manhattan_mode!r}")
+        res = self.residual if self.residual is not None else ("pixel" if self.manhattan else "angle")
+        if res not in ("pixel", "angle"):
+            raise UsageError(f"residual must be 'pixel' or 'angle', got {res!r}")
+        return replace(self, residual=res)
+
+
+def fit_options(options=None, **changes) -> FitOptions:
+    """``options`` (default :class:`FitOptions`) with ``changes``; UsageError for an unknown option."""
+    unknown = sorted(set(changes) - set(FitOptions.__dataclass_fields__))
+    if unknown:
+        raise UsageError(f"unknown fit option(s) {', '.join(unknown)}")
+    return replace(options or FitOptions(), **changes).checked()
+
+
+@dataclass
+class _Fit:
+    """One fit in progress: the problem, its families and the optimiser's counts."""
+
+    cls: type
+    family: object
+    cs: object
+    usable: list
+    rim: list
+    names: list
+    fam_group: np.ndarray
+    prob: "_Problem"
+    circle: tuple
+    theta_nom: float
+    o: FitOptions
+    nfev: int = 0
+    njev: int = 0
+
+    def bounds_of(self, nm, nc, nq):
+        b = vector_bounds(self.cls, nm, nc, nq)
+        return (None, None) if b is None else b
+
+    def solve(self, x, max_nfev=None, q=None):
+        """:meth:`_Problem.solve` with the fit's bounds and tolerance, counted."""
+        sol = self.prob.solve(x, self.bounds_of, self.o.tol, self.o.max_nfev if max_nfev is None else max_nfev, q)
+        self.nfev += sol.nfev
+        self.njev += sol.njev or 0
+        return sol
+
+    def lens_at(self, xv):
+        lens, *_ = _lens_of(self.prob.terms(xv)["m"], self.cls, self.family, self.cs.image_size,
+                            xv[:self.prob.nm], self.circle, self.theta_nom)
+        return lens
+
+
+def fit_curves(curves, family="paper_poly", options=None, **changes) -> FitResult:
     """Fit a lens family to the curves by the great-circle objective.
 
     Parameters
@@ -742,200 +871,149 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
     curves : CurveSet
         Images of straight lines (pixels) with family labels and the circle;
         curves of several images of the camera carry their image in
-        ``groups`` (:meth:`CurveSet.concat`): one lens is fitted to all,
-        each image with its own structures and rotations.
-    family : str
-        A zoo model name (``core.lens.MODELS``).
-    manhattan : bool
-        Use the structure constraints: orthogonality between families whose
-        directions are orthogonal at the solution (see the module docstring:
-        merged families, a Manhattan triple, an Atlanta world or one plane's
-        pair, chosen and rechecked until stable).
-    manhattan_mode : {"constrained", "penalty"}
-        ``"constrained"`` (default): each structure's directions are built
-        from a rotation (and free angles) fitted with the lens, and every
-        curve of those families gets the best great circle *through* its
-        family's direction.  ``"penalty"``: free poles, vanishing directions
-        as the smallest eigenvectors of the families' pole scatters, and
-        ``manhattan_weight * sqrt(N) * asin(v_a . v_b)`` per chosen pair.
-    fov_deg : float or None
-        Pin theta at the image circle to ``fov_deg / 2`` (16 rim points,
-        weight ``fov_weight * sqrt(N / 16)`` each).
-    refine_centre : bool
-        Fit the principal point jointly (else it is the circle's centre).
-    robust : bool
-        Cauchy weights per curve (IRLS on per-curve RMS, scale
-        ``robust_scale`` x the median curve RMS), ``robust_rounds`` rounds.
-    nominal_fov_deg : float
-        Field of view of the (first) equidistant start.
-    max_points_per_curve : int or None
-        Keep at most this many points per curve (evenly spaced).
-    x0 : sequence or None
-        Start vector of the model part (the family's vector form,
-        ``to_vector(R)``); no multi-start then.
-    residual : {"pixel", "angle"} or None
-        ``"pixel"``: each curve's great-circle residuals divided by the angle
-        a pixel subtends across it (:func:`solvers.objective.pixel_scale`):
-        scale-free, a common scaling of the field angles does not lower it.
-        ``"angle"``: the paper's radians.  None (default): ``"pixel"`` with
-        the structure constraints, ``"angle"`` without them, so that the
-        paper's own solvers (``paper``, ``paper+fov`` and the plain
-        baselines) keep the paper's objective exactly.
-    start_fovs_deg : sequence of float or None
-        The multi-start's other nominal fields of view (default
-        :data:`MULTISTART_FOVS_DEG`; ``()`` for one start); the lowest
-        objective with the final structures is kept; each other start is
-        probed with :data:`MULTISTART_PROBE_NFEV` evaluations and finished
-        only while it is below the best.
-    orth_tol_deg, orth_cap_deg, merge_tol_deg, start_tol_deg : float
-        The structure tolerances (:mod:`solvers.objective`).
-    max_structure_rounds : int
-        Most refits while the chosen constraints change.
-    reject_rim : bool
-        Leave out rim arcs (:func:`rim_arcs`).
-    boards : list of solvers.grid.Board or None
-        Checkerboards whose corners join the fit (the planar-grid term:
-        each board's corner rays ``∝ R (i, j, 0) + t``, its pose eliminated,
-        :func:`solvers.grid.board_residuals`), each corner's two residual
-        components (px, or rad with ``residual="angle"``) times
-        ``grid_weight``, beside the curves' points.  None or empty: no term.
-    grid_correlated : bool
-        With boards: once the structures are chosen, multiply the grid's
-        weight by ``sqrt(F)``, ``F`` the curves' residual correlation at that
-        solution (:func:`solvers.objective.run_correlation`), and fit again: a
-        curve's residuals err smoothly, ``F`` of them one measurement, while
-        the corners are measured each on its own (both in px).
-    release_test : bool
-        With the constrained structures: at the final solution, refit with
-        each enforced pair released in turn and judge it there
-        (:func:`release_pairs`; reported in ``diagnostics["release_tests"]``,
-        the fit itself unchanged).  About :data:`RELEASE_NFEV` evaluations
-        per pair.
+        ``groups`` (:meth:`CurveSet.concat`): one lens is fitted to all, each
+        image with its own structures and rotations.
+    family : str or LensModel subclass
+        A zoo model name (``core.lens.MODELS``) or class.
+    options : FitOptions, optional
+        How to fit; keyword ``changes`` override its fields
+        (``fit_curves(cs, "ucm", manhattan=True)``).
 
     Returns
     -------
     FitResult
     """
     t_start = time.perf_counter()
+    f = _setup(curves, family, fit_options(options, **changes))
+    o, prob = f.o, f.prob
+    x = np.concatenate([f.o.x0 if o.x0 is not None else start_vector(f.cls, f.cs.image_size, f.circle, f.theta_nom),
+                        np.zeros(prob.nc)]).astype(float)
+    log = {"rounds": [], "merged": [], "drops": {}, "pairs": set(), "sizes": None}
+    sol = _structure_rounds(f, x, log) if o.manhattan else f.solve(x)
+    line_corr = None
+    if prob.boards and o.grid_correlated:  # corners are independent, the curves' points F-fold correlated
+        line_corr = run_correlation(prob.terms(sol.x)["res"], f.prob.pk.idx)
+        prob.grid_weight = float(o.grid_weight) * math.sqrt(line_corr)
+        sol = f.solve(sol.x[:prob.nm + prob.nc], q=sol.x[prob.nm + prob.nc:])
+    sol, starts = _multistart(f, sol)
+    x_sol = _reanchor(prob, sol.x)
+    rejected, rounds = [], 0
+    if o.robust:
+        for rounds in range(1, o.robust_rounds + 1):
+            crms = per_curve_rms(prob.terms(x_sol)["res"], prob.pk.idx, prob.pk.n_curves)
+            s = o.robust_scale * max(float(np.median(crms)), 1e-12)
+            prob.w = 1.0 / (1.0 + (crms / s) ** 2)
+            sol = f.solve(x_sol[:prob.nm + prob.nc], q=x_sol[prob.nm + prob.nc:])
+            x_sol = sol.x
+        rejected = [int(f.usable[i]) for i in np.nonzero(prob.w < 0.1)[0]]
+    lens, diag = _diagnostics(f, sol, x_sol, starts, line_corr, log)
+    if o.robust:
+        diag.update(robust_rounds=rounds, curve_weights=prob.w.tolist(), rejected_curves=rejected)
+    diag["time_s"] = time.perf_counter() - t_start
+    return FitResult(lens, diag)
+
+
+def _setup(curves, family, o):
+    """The problem of one fit: the usable curves packed, their families keyed per photo."""
     cls = family_class(family)
-    if manhattan_mode not in ("constrained", "penalty"):
-        raise UsageError(f"manhattan_mode must be 'constrained' or 'penalty', got {manhattan_mode!r}")
-    if residual is None:
-        residual = "pixel" if manhattan else "angle"
-    if residual not in ("pixel", "angle"):
-        raise UsageError(f"residual must be 'pixel' or 'angle', got {residual!r}")
     cx0, cy0, R, circle_src = _circle_of(curves)
-    usable, rim = usable_curves(curves, reject_rim)
+    usable, rim = usable_curves(curves, o.reject_rim)
     cs = curves.subset(usable)
     key, names = _family_keys(cs)
     cs.families = key
-    all_labels = family_labels(key)
-    if manhattan and len(all_labels) < 2:
+    if o.manhattan and len(family_labels(key)) < 2:
         raise UsageError(f"the orthogonality constraints need >= 2 line families with >= 2 curves each, "
-                         f"got {len(all_labels)}")
-    pk = Packed.from_curves(cs, max_points_per_curve)
-    N = len(pk.u)
-    theta_nom = math.radians(nominal_fov_deg) / 2
-    xm0 = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom) if x0 is None else x0, float)
-    nm = len(xm0)
-    prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, refine_centre, residual, fov_deg, fov_weight,
-                    manhattan_mode, manhattan_weight, boards, grid_weight)
-    fam_group = np.array([g for g, _ in names], int)
+                         f"got {len(family_labels(key))}")
+    pk = Packed.from_curves(cs, o.max_points_per_curve)
+    theta_nom = math.radians(o.nominal_fov_deg) / 2
+    nm = len(o.x0) if o.x0 is not None else len(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom))
+    prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, o)
+    prob.circle_src = circle_src
+    return _Fit(cls, family, cs, usable, rim, names, np.array([g for g, _ in names], int), prob,
+                (cx0, cy0, R), theta_nom, o)
 
-    def bounds_of(nm_, nc_, nq_):
-        b = vector_bounds(cls, nm_, nc_, nq_)
-        return (None, None) if b is None else b
 
-    nfev = njev = 0
-    rounds_log, merged_log, tabu, drops = [], [], set(), {}
-    x = np.concatenate([xm0, np.zeros(prob.nc)])
-    sol = None
-    if manhattan:
-        # -- structure rounds: choose the orthogonal pairs at the current lens, refit, recheck
-        chosen = None
-        for rnd in range(max_structure_rounds + 1):
-            labels = family_labels(prob.fam)
-            v, sig, _ = prob.free_analysis(x, labels)
-            # merge families of one image whose directions coincide (one 3D direction, one family)
-            ang = pair_angles(v)
-            merged_now = False
-            for a in range(len(labels)):
-                for b in range(a + 1, len(labels)):
-                    la, lb = labels[a], labels[b]
-                    if sol is not None and fam_group[la] == fam_group[lb] and ang[a, b] <= merge_tol_deg:
-                        big, small = (la, lb) if np.sum(prob.fam == la) >= np.sum(prob.fam == lb) else (lb, la)
-                        prob.fam[prob.fam == small] = big
-                        merged_log.append({"group": int(fam_group[big]), "into": list(names[big]),
-                                           "merged": list(names[small]), "angle_deg": round(float(ang[a, b]), 3),
-                                           "tol_deg": merge_tol_deg, "round": rnd})
-                        merged_now = True
-                        break
-                if merged_now:
-                    break
-            if merged_now:
-                chosen = None  # the families changed: choose again
-                continue
-            idx_pairs, table = orthogonal_pairs(v, sig, fam_group[labels], orth_tol_deg, orth_cap_deg,
-                                                start_tol_deg if sol is None else None)
-            pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu
-            if sol is None:
-                pairs = _seed_pairs(pairs, labels, prob.fam, fam_group)
-            sizes = np.bincount(prob.fam[prob.fam >= 0], minlength=len(names))
-            structures = choose_structures(sorted(pairs), sizes, fam_group)
-            enforced = {p for st in structures for p in st.pairs()}
-            rounds_log.append({"round": rnd, "lens": "start" if sol is None else "fitted",
-                               "pairs": [[list(names[labels[r["pair"][0]]]), list(names[labels[r["pair"][1]]]),
-                                          r["angle_deg"], r["tol_deg"], r["orthogonal"]] for r in table],
-                               "enforced": sorted([list(names[a]), list(names[b])] for a, b in enforced)})
-            if sol is not None and enforced == chosen:
-                break
-            if chosen is not None:  # a pair dropped twice is not tried again (no cycles)
-                for p in chosen - enforced:
-                    drops[p] = drops.get(p, 0) + 1
-                tabu |= {p for p, k in drops.items() if k >= 2}
-            chosen = enforced
-            prob.set_structures(x, structures, sorted(enforced), labels)
-            sol = prob.solve(x, bounds_of, tol, max_nfev)
-            nfev += sol.nfev
-            njev += sol.njev or 0
-            x = sol.x[:nm + prob.nc]
-    else:
-        sol = prob.solve(x, bounds_of, tol, max_nfev)
-        nfev += sol.nfev
-        njev += sol.njev or 0
-    line_corr = None
-    if prob.boards and grid_correlated:  # corners are independent, the curves' points F-fold correlated
-        line_corr = run_correlation(prob.terms(sol.x)["res"], pk.idx)
-        prob.grid_weight = float(grid_weight) * math.sqrt(line_corr)
-        sol = prob.solve(sol.x[:nm + prob.nc], bounds_of, tol, max_nfev, sol.x[nm + prob.nc:])
-        nfev += sol.nfev
-        njev += sol.njev or 0
-    # -- multi-start from other nominal fields of view, with the final structures
+def _merge_coinciding(f, v, labels, rnd, log):
+    """Merge the first two families of one photo whose directions coincide (one 3D direction); True if
+    one was merged."""
+    prob, ang = f.prob, pair_angles(v)
+    for a in range(len(labels)):
+        for b in range(a + 1, len(labels)):
+            la, lb = labels[a], labels[b]
+            if f.fam_group[la] == f.fam_group[lb] and ang[a, b] <= f.o.merge_tol_deg:
+                big, small = (la, lb) if np.sum(prob.fam == la) >= np.sum(prob.fam == lb) else (lb, la)
+                prob.fam[prob.fam == small] = big
+                log["merged"].append({"group": int(f.fam_group[big]), "into": list(f.names[big]),
+                                      "merged": list(f.names[small]), "angle_deg": round(float(ang[a, b]), 3),
+                                      "tol_deg": f.o.merge_tol_deg, "round": rnd})
+                return True
+    return False
+
+
+def _structure_rounds(f, x, log):
+    """Choose the orthogonal pairs at the current lens, fit, recheck at the fitted lens, until stable.
+
+    A pair dropped twice is not tried again (no cycles); merged families start the choice again.
+    """
+    prob, o, names = f.prob, f.o, f.names
+    chosen, sol, tabu = None, None, set()
+    for rnd in range(o.max_structure_rounds + 1):
+        labels = family_labels(prob.fam)
+        v, sig, _ = prob.free_analysis(x, labels)
+        if sol is not None and _merge_coinciding(f, v, labels, rnd, log):
+            chosen = None  # the families changed: choose again
+            continue
+        idx_pairs, table = orthogonal_pairs(v, sig, f.fam_group[labels], o.orth_tol_deg, o.orth_cap_deg,
+                                            o.start_tol_deg if sol is None else None)
+        pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu
+        if sol is None:
+            pairs = _seed_pairs(pairs, labels, prob.fam, f.fam_group)
+        sizes = np.bincount(prob.fam[prob.fam >= 0], minlength=len(names))
+        structures = choose_structures(sorted(pairs), sizes, f.fam_group)
+        enforced = {p for st in structures for p in st.pairs()}
+        log["rounds"].append({"round": rnd, "lens": "start" if sol is None else "fitted",
+                              "pairs": [[list(names[labels[r["pair"][0]]]), list(names[labels[r["pair"][1]]]),
+                                         r["angle_deg"], r["tol_deg"], r["orthogonal"]] for r in table],
+                              "enforced": sorted([list(names[a]), list(names[b])] for a, b in enforced)})
+        log["pairs"], log["sizes"] = pairs, sizes
+        if sol is not None and enforced == chosen:
+            break
+        if chosen is not None:
+            for p in chosen - enforced:
+                log["drops"][p] = log["drops"].get(p, 0) + 1
+            tabu |= {p for p, k in log["drops"].items() if k >= 2}
+        chosen = enforced
+        prob.set_structures(x, structures, sorted(enforced), labels)
+        sol = f.solve(x)
+        x = sol.x[:prob.nm + prob.nc]
+    return sol
+
+
+def _multistart(f, sol):
+    """The fit also started from other nominal fields of view, with the final structures; the lowest
+    objective kept.  Returns ``(solution, one row per start)``."""
+    prob, o, nc = f.prob, f.o, f.prob.nm + f.prob.nc
     starts = []
-    if x0 is None and (start_fovs_deg is None or len(start_fovs_deg)):
-        fovs = _start_fovs(cls, nominal_fov_deg, start_fovs_deg)
+    if o.x0 is None and (o.start_fovs_deg is None or len(o.start_fovs_deg)):
+        fovs = _start_fovs(f.cls, o.nominal_fov_deg, o.start_fovs_deg)
         starts.append({"start_fov_deg": fovs[0], "cost": float(sol.cost), "completed": True})
         best, best_frames, best_row = sol, (prob.frames, prob.alpha0), 0
-        for f in fovs[1:]:
+        for fov in fovs[1:]:
             try:
-                xs = np.asarray(start_vector(cls, cs.image_size, (cx0, cy0, R), math.radians(f) / 2), float)
+                xs = np.asarray(start_vector(f.cls, f.cs.image_size, f.circle, math.radians(fov) / 2), float)
             except (LensSpecError, ValueError) as e:
-                starts.append({"start_fov_deg": f, "error": str(e)})
+                starts.append({"start_fov_deg": fov, "error": str(e)})
                 continue
             xs = np.concatenate([xs, np.zeros(prob.nc)])
             if prob.structures:
                 prob.set_structures(xs, prob.structures, prob.pairs, family_labels(prob.fam))
             # a short run first: a start that is not below the best after it is abandoned
-            s2 = prob.solve(xs, bounds_of, tol, min(MULTISTART_PROBE_NFEV, max_nfev))
-            nfev += s2.nfev
-            njev += s2.njev or 0
+            s2 = f.solve(xs, min(MULTISTART_PROBE_NFEV, o.max_nfev))
             done = s2.status > 0
             if not done and s2.cost < best.cost * (1 - MULTISTART_GAIN):
-                s2 = prob.solve(s2.x[:nm + prob.nc], bounds_of, tol, max_nfev, s2.x[nm + prob.nc:])
-                nfev += s2.nfev
-                njev += s2.njev or 0
+                s2 = f.solve(s2.x[:nc], q=s2.x[nc:])
                 done = s2.status > 0
-            starts.append({"start_fov_deg": f, "cost": float(s2.cost), "completed": bool(done)})
+            starts.append({"start_fov_deg": fov, "cost": float(s2.cost), "completed": bool(done)})
             if done and s2.cost < best.cost * (1 - MULTISTART_GAIN):
                 best, best_frames, best_row = s2, (prob.frames, prob.alpha0), len(starts) - 1
         for k, row in enumerate(starts):
@@ -943,115 +1021,106 @@ def fit_curves(curves, family="paper_poly", *, manhattan=False, fov_deg=None, re
         sol = best
         prob.frames, prob.alpha0 = best_frames
     if not starts:
-        starts.append({"start_fov_deg": float(nominal_fov_deg) if x0 is None else None, "cost": float(sol.cost),
+        starts.append({"start_fov_deg": float(o.nominal_fov_deg) if o.x0 is None else None, "cost": float(sol.cost),
                        "completed": bool(sol.status > 0), "kept": True})
-    x_sol = sol.x
-    if prob.hard:
-        # re-anchor the structures' frames at the kept solution (for the robust rounds and the report)
-        d = prob.directions(x_sol)
-        labels = family_labels(prob.fam)
-        frames, alphas = [], []
-        for st in prob.structures:
-            vv = np.zeros((max(labels) + 1, 3))
-            for f, dv in d.items():
-                vv[f] = dv
-            Q, a = structure_frame(st, vv)
-            frames.append(Q)
-            alphas.append(a)
-        prob.frames, prob.alpha0 = frames, alphas
-        x_sol = np.concatenate([x_sol[:nm + prob.nc], np.zeros(prob.nq)])
-    rejected, rounds = [], 0
-    if robust:
-        for rounds in range(1, robust_rounds + 1):
-            t = prob.terms(x_sol)
-            crms = per_curve_rms(t["res"], pk.idx, pk.n_curves)
-            s = robust_scale * max(float(np.median(crms)), 1e-12)
-            prob.w = 1.0 / (1.0 + (crms / s) ** 2)
-            sol = prob.solve(x_sol[:nm + prob.nc], bounds_of, tol, max_nfev, x_sol[nm + prob.nc:])
-            nfev += sol.nfev
-            njev += sol.njev or 0
-            x_sol = sol.x
-        rejected = [int(usable[i]) for i in np.nonzero(prob.w < 0.1)[0]]
+    return sol, starts
+
+
+def _reanchor(prob, x):
+    """The constrained structures' frames moved to the solution ``x`` (its rotation part then zero), for the
+    robust rounds and the report; ``x`` as it is otherwise."""
+    if not prob.hard:
+        return x
+    d = prob.directions(x)
+    labels = family_labels(prob.fam)
+    vv = np.zeros((max(labels) + 1, 3))
+    for fam, dv in d.items():
+        vv[fam] = dv
+    prob.frames, prob.alpha0 = map(list, zip(*(structure_frame(st, vv) for st in prob.structures)))
+    return np.concatenate([x[:prob.nm + prob.nc], np.zeros(prob.nq)])
+
+
+def _diagnostics(f, sol, x_sol, starts, line_corr, log):
+    """The lens of the solution and the fit's diagnostics (plain data)."""
+    prob, o, pk = f.prob, f.o, f.prob.pk
+    cx0, cy0, R = f.circle
+    nm, N = prob.nm, len(pk.u)
     t = prob.terms(x_sol)
-    lens, lens_reason, params, pp, rim_mean_deg = _lens_of(t["m"], cls, family, cs.image_size, x_sol[:nm],
-                                                           (cx0, cy0, R), theta_nom)
+    lens, lens_reason, params, pp, rim_mean_deg = _lens_of(t["m"], f.cls, f.family, f.cs.image_size, x_sol[:nm],
+                                                           f.circle, f.theta_nom)
     collapse = ""
-    if not (0.5 * math.degrees(theta_nom) <= rim_mean_deg <= 1.5 * math.degrees(theta_nom)):
+    if not (0.5 * math.degrees(f.theta_nom) <= rim_mean_deg <= 1.5 * math.degrees(f.theta_nom)):
         collapse = (f"degenerate minimum: the image circle maps to theta = {rim_mean_deg:.1f} deg "
-                    f"(nominal {math.degrees(theta_nom):.1f})")
+                    f"(nominal {math.degrees(f.theta_nom):.1f})")
     converged = bool(sol.status > 0) and lens is not None and not lens_reason and not collapse
     reason = "" if converged else "; ".join(r for r in (
         "" if sol.status > 0 else f"least_squares: {sol.message}", lens_reason, collapse) if r)
-    res_px = t["res"] if residual == "pixel" else None
+    res_px = t["res"] if o.residual == "pixel" else None
     diag = {
-        "family": family, "manhattan": bool(manhattan), "manhattan_mode": manhattan_mode if manhattan else None,
-        "fov_deg_pinned": fov_deg, "refine_centre": bool(refine_centre), "residual": residual,
-        "robust": bool(robust), "residual_rms_arcmin": rms_arcmin(t["res_rad"]),
+        "family": f.family, "manhattan": bool(o.manhattan), "manhattan_mode": o.manhattan_mode if o.manhattan else None,
+        "fov_deg_pinned": o.fov_deg, "refine_centre": bool(o.refine_centre), "residual": o.residual,
+        "robust": bool(o.robust), "residual_rms_arcmin": rms_arcmin(t["res_rad"]),
         "residual_rms_px": float(np.sqrt(np.mean(res_px ** 2))) if res_px is not None and N else None,
-        "iterations": int(njev if njev else nfev), "nfev": int(nfev), "time_s": time.perf_counter() - t_start,
+        "iterations": int(f.njev if f.njev else f.nfev), "nfev": int(f.nfev), "time_s": None,
         "converged": converged, "reason": reason, "optimizer_message": sol.message,
-        "cost": float(sol.cost), "n_curves": pk.n_curves, "n_points": N, "curves_used": [int(i) for i in usable],
-        "n_groups": int(cs.n_groups),
-        "rejected_rim_curves": [{"curve": int(i), "reason": r} for i, r in rim],
+        "cost": float(sol.cost), "n_curves": pk.n_curves, "n_points": N, "curves_used": [int(i) for i in f.usable],
+        "n_groups": int(f.cs.n_groups),
+        "rejected_rim_curves": [{"curve": int(i), "reason": r} for i, r in f.rim],
         "invalid_point_frac": float(np.mean(~t["ok"])) if N else 0.0,
-        "circle": [cx0, cy0, R], "circle_source": circle_src, "principal_point": [float(pp[0]), float(pp[1])],
+        "circle": [cx0, cy0, R], "circle_source": prob.circle_src, "principal_point": [float(pp[0]), float(pp[1])],
         "rim_theta_deg": rim_mean_deg,
         "params": params, "x": x_sol.tolist(),
         "multistart": starts,
     }
     if prob.boards:
+        unit = "px" if o.residual == "pixel" else "rad"
         diag["grid"] = {"n_boards": len(prob.boards), "weight": prob.grid_weight, "line_correlation": line_corr,
-                        "boards": [
-            {"group": int(b.group), "n_corners": len(b.corners), "invalid": inv,
-             "rms_px" if residual == "pixel" else "rms_rad": float(np.sqrt(np.mean(np.sum(r ** 2, 1)))),
-             "max_px" if residual == "pixel" else "max_rad": float(np.max(np.hypot(r[:, 0], r[:, 1])))}
-            for b, (r, inv) in zip(prob.boards, t["grid"])]}
+                        "boards": [{"group": int(b.group), "n_corners": len(b.corners), "invalid": inv,
+                                    f"rms_{unit}": float(np.sqrt(np.mean(np.sum(r ** 2, 1)))),
+                                    f"max_{unit}": float(np.max(np.hypot(r[:, 0], r[:, 1])))}
+                                   for b, (r, inv) in zip(prob.boards, t["grid"])]}
     ok_costs = [s["cost"] for s in starts if "cost" in s]
     if ok_costs:
         diag["multistart_cost_spread"] = float(max(ok_costs) - min(ok_costs))
-    if manhattan:
-        labels = family_labels(prob.fam)
-        v, sig, _ = prob.free_analysis(x_sol, labels)
-        ix = {f: k for k, f in enumerate(labels)}
-        ang = pair_angles(v)
-        used = {f for p in prob.pairs for f in p}
-        diag["families_used"] = sorted({names[f][1] for f in used})
-        diag["structures"] = [st.to_dict(lambda f: list(names[f])) for st in prob.structures]
-        diag["constraints"] = [{"pair": [list(names[a]), list(names[b])],
-                                "free_angle_deg": float(ang[ix[a], ix[b]]),
-                                "sigma_deg": float(math.degrees(math.hypot(sig[ix[a]], sig[ix[b]])))}
-                               for a, b in prob.pairs]
-        diag["unconstrained_families"] = [list(names[f]) for f in labels if f not in used]
-        diag["merged_families"] = merged_log
-        diag["structure_rounds"] = rounds_log
-        diag["dropped_constraints"] = sorted([list(names[a]), list(names[b])] for a, b in drops
-                                             if (a, b) not in set(prob.pairs))
-        if not prob.pairs:
-            diag["structure_note"] = "no orthogonal pair of families verified: straightness only (scale not pinned)"
-        orth = [math.asin(float(np.clip(abs(t["dirs"][a] @ t["dirs"][b]), 0, 1))) for a, b in prob.pairs] \
-            if prob.hard else (np.abs(t["orth"]).tolist() if "orth" in t else [])
-        diag["orthogonality_arcmin"] = (np.abs(np.asarray(orth, float)) * ARCMIN).tolist()
-        diag["vanishing_directions"] = ([t["dirs"][f].tolist() for f in sorted(used)] if prob.hard
-                                        else t["vd"].tolist() if "vd" in t else [])
-        diag["free_orthogonality_arcmin"] = [abs(90.0 - float(ang[ix[a], ix[b]])) * 60.0 for a, b in prob.pairs]
-        if release_test and prob.pairs and prob.hard:
-            def lens_at(xv):
-                L, *_ = _lens_of(prob.terms(xv)["m"], cls, family, cs.image_size, xv[:nm], (cx0, cy0, R),
-                              theta_nom)
-                return L
-
-            diag["release_tests"] = release_pairs(prob, x_sol[:nm + prob.nc], float(sol.cost), pairs, sizes,
-                                                  fam_group, names, bounds_of, tol, lens_at, orth_tol_deg,
-                                                  orth_cap_deg)
-    if robust:
-        diag["robust_rounds"] = rounds
-        diag["curve_weights"] = prob.w.tolist()
-        diag["rejected_curves"] = rejected
+    if o.manhattan:
+        diag.update(_structure_diagnostics(f, sol, x_sol, t, log))
     if lens is not None and hasattr(lens, "paper_params"):  # the paper's units beside the normalised ones
         diag["params"] = lens.paper_params(R)
     diag["x_cov"] = parameter_covariance(sol.jac, sol.fun).tolist()
     diag["x_layout"] = {"model": nm, "centre": prob.nc, "rotation": prob.nq}
-    return FitResult(lens, diag)
+    return lens, diag
+
+
+def _structure_diagnostics(f, sol, x_sol, t, log):
+    """The structures, constraints (with their free angles), merged, dropped and unconstrained families, every
+    round, and (with ``release_test``) the release test of each enforced pair."""
+    prob, o, names = f.prob, f.o, f.names
+    labels = family_labels(prob.fam)
+    v, sig, _ = prob.free_analysis(x_sol, labels)
+    ix = {fam: k for k, fam in enumerate(labels)}
+    ang = pair_angles(v)
+    used = {fam for p in prob.pairs for fam in p}
+    d = {"families_used": sorted({names[fam][1] for fam in used}),
+         "structures": [st.to_dict(lambda fam: list(names[fam])) for st in prob.structures],
+         "constraints": [{"pair": [list(names[a]), list(names[b])], "free_angle_deg": float(ang[ix[a], ix[b]]),
+                          "sigma_deg": float(math.degrees(math.hypot(sig[ix[a]], sig[ix[b]])))}
+                         for a, b in prob.pairs],
+         "unconstrained_families": [list(names[fam]) for fam in labels if fam not in used],
+         "merged_families": log["merged"], "structure_rounds": log["rounds"],
+         "dropped_constraints": sorted([list(names[a]), list(names[b])] for a, b in log["drops"]
+                                       if (a, b) not in set(prob.pairs))}
+    if not prob.pairs:
+        d["structure_note"] = "no orthogonal pair of families verified: straightness only (scale not pinned)"
+    orth = [math.asin(float(np.clip(abs(t["dirs"][a] @ t["dirs"][b]), 0, 1))) for a, b in prob.pairs] \
+        if prob.hard else (np.abs(t["orth"]).tolist() if "orth" in t else [])
+    d["orthogonality_arcmin"] = (np.abs(np.asarray(orth, float)) * ARCMIN).tolist()
+    d["vanishing_directions"] = ([t["dirs"][fam].tolist() for fam in sorted(used)] if prob.hard
+                                 else t["vd"].tolist() if "vd" in t else [])
+    d["free_orthogonality_arcmin"] = [abs(90.0 - float(ang[ix[a], ix[b]])) * 60.0 for a, b in prob.pairs]
+    if o.release_test and prob.pairs and prob.hard:
+        d["release_tests"] = release_pairs(f, x_sol[:prob.nm + prob.nc], float(sol.cost), log["pairs"],
+                                           log["sizes"])
+    return d
 
 
 def parameter_covariance(jac, residuals, rel_floor=1e-12):

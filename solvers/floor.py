@@ -66,7 +66,7 @@ def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True,
 
     def fun_jac(x):  # the rays' exact tangents (solvers.jacobian.ray_tangents)
         b, _ = model_of(x).rays(px[:, 0], px[:, 1])
-        J = ray_tangents(model_of, x, len(x), px[:, 0], px[:, 1]).reshape(-1, len(x))
+        J = ray_tangents(model_of, x, (nm, len(x) - nm, R), px[:, 0], px[:, 1]).reshape(-1, len(x))
         return np.nan_to_num(b - a, nan=2.0).ravel(), J
 
     bounds = vector_bounds(cls, nm)

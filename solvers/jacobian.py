@@ -11,7 +11,8 @@ objective.  What each block differentiates:
 * a rotation by its rotation vector (:func:`rotvec_derivatives`: Gallego and Yezzi's compact form),
 * ``asin`` of a dot product (:func:`asin_dot_tangent`).
 
-The rays' own derivatives with respect to the lens come from :func:`ray_tangents`.
+The rays' own derivatives with respect to the lens come from :func:`ray_tangents` (the models' own
+projection Jacobians).
 """
 from __future__ import annotations
 
@@ -20,19 +21,55 @@ import math
 import numpy as np
 
 from core.geometry import perpendicular_basis
+from core.lens.base import tangent_basis
 
 #: relative step of the central differences of the model's ray formula (:func:`ray_tangents`)
 RAY_STEP = 1e-6
 
 
-def ray_tangents(model_of, x, k, u, v):
-    """``d ray / d x`` ``(M, 3, len(x))`` of the pixels ``(u, v)``, zero beyond the first ``k`` entries.
+def ray_tangents(model_of, x, layout, u, v):
+    """``d ray / d x`` ``(M, 3, len(x))`` of the pixels ``(u, v)``; ``layout = (nm, nc, R)``: the model's
+    ``nm`` vector entries (scaled by ``R``), then ``nc`` (0 or 2) of the centre (in units of ``R``), then
+    entries the rays do not depend on (zero columns).
 
-    Central differences of the model's own ray formula (``model_of(x).rays``) in each lens entry: the
-    formula is smooth and cheap, so its truncation and rounding errors (about 1e-10 relative) stay far
-    below the optimiser's needs.  The models' implicit ``unproject_jacobian`` cannot serve here: an
-    unchecked paper or OCamCalib member (the optimiser's) has no finite projection bracket.
+    By implicit differentiation of the model's projection where it is defined
+    (``project(ray(p; q); q) = p``: ``d ray = -B (J_ray B)^-1 J_q dq`` in the sphere's tangent plane
+    ``B``, the model's own ``_project_jacobian``); the rows where it is not (an unchecked paper or
+    OCamCalib member, the optimiser's, has no projection bracket, issue 26 item 3; a point the
+    inverse clamps) by central differences of the model's ray formula (about 1e-10 relative).
     """
+    nm, nc, R = layout
+    m = model_of(x)
+    D = np.zeros((len(u), 3, len(x)))
+    bad = np.ones(len(u), bool)
+    if len(u) and _projects(m, u[:8], v[:8]):
+        with np.errstate(all="ignore"):
+            d, _ = m.rays(u, v)
+            try:
+                _, Jd, Jq = m._project_jacobian(d)
+                B = tangent_basis(d)
+                G = -np.einsum("nij,njk->nik", B, np.linalg.inv(np.einsum("nij,njk->nik", Jd, B)))
+                D[:, :, :nm] = np.einsum("nij,njk->nik", G, Jq * m.vector_scales(R))
+                if nc:
+                    D[:, :, nm:nm + 2] = G * R
+                px, _ = m._project(d)
+                bad = ~(np.all(np.isfinite(D), axis=(1, 2)) & (np.hypot(px[:, 0] - u, px[:, 1] - v) < 1e-6))
+            except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+                bad[:] = True
+    if np.any(bad):
+        D[bad] = _ray_differences(model_of, x, nm + nc, u[bad], v[bad])
+    return D
+
+
+def _projects(m, u, v):
+    """Whether the model projects its own rays of ``(u, v)`` back onto them (to 1e-6 px)."""
+    with np.errstate(all="ignore"):
+        px, _ = m._project(m.rays(u, v)[0])
+    return bool(np.all(np.hypot(px[:, 0] - u, px[:, 1] - v) < 1e-6))
+
+
+def _ray_differences(model_of, x, k, u, v):
+    """``d ray / d x`` by central differences of the model's ray formula in the first ``k`` entries."""
     D = np.zeros((len(u), 3, len(x)))
     for j in range(k):
         h = RAY_STEP * max(1.0, abs(float(x[j])))
