@@ -163,7 +163,7 @@ def _lens_gap(a, b):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", default=None, help="the other checkout (a git worktree of today's commit)")
-    ap.add_argument("--cases", default="back1,urban3,render")
+    ap.add_argument("--cases", default="back1,render,urban3")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     cases = _cases(args.cases.split(","))

@@ -1133,10 +1133,14 @@ def parameter_covariance(jac, residuals, rel_floor=1e-12):
     of the uncertainty only.
     """
     J = np.asarray(jac, float)
-    r = np.asarray(residuals, float)
-    n, p = J.shape
-    s2 = float(r @ r) / max(n - p, 1)
+    s2 = residual_variance(residuals, J.shape[1])
     A = J.T @ J
     w, V = np.linalg.eigh(A)
     w = np.maximum(w, rel_floor * max(float(w[-1]), 1e-300))
     return s2 * (V / w) @ V.T
+
+
+def residual_variance(residuals, n_params):
+    """The residuals' variance ``RSS / (n - p)``, ``p`` the fitted parameters (the one place it is computed)."""
+    r = np.asarray(residuals, float)
+    return float(r @ r) / max(len(r) - int(n_params), 1)

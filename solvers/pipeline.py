@@ -376,6 +376,65 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     -------
     Calibration
     """
+    images = _inputs(image, images, curves, fov_deg, fov_tol_deg)
+    nominal = nominal_fov_deg if nominal_fov_deg is not None else fov_deg
+    note = progress or (lambda step: None)
+    t = {}
+    t0 = time.perf_counter()
+    circ, method, measured, flags = _circles(images, curves, circle, seed, note)
+    t["circle_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    extracted = curves is None
+    curves, circ, method = _lines(images, curves, circ, method, mode, min_length_px, seed, nominal, note)
+    t["lines_s"] = time.perf_counter() - t0
+    boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
+    if not boards and (observe if grid is None else grid) and images is not None and extracted:
+        t0 = time.perf_counter()
+        note("checkerboards")
+        for k, im in enumerate(images):
+            found, log = detect_boards(im, group=k)
+            boards += found
+            grid_log.append(log)
+        t["grid_s"] = time.perf_counter() - t0
+    job = _Job(solver, nominal, max_points_per_curve, holdout, seed, check, fov_deg, fov_tol_deg, circ, boards, note,
+               sc=float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0,
+               prior=None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg)),
+               centre_free=method == "full-frame" or circ is None)
+    t0 = time.perf_counter()
+    res, fitted, held, auto = _run(job, curves)
+    rejected = []
+    if boards:  # a board whose lattice the fitted lens misses is no flat lattice (or a wrong detection)
+        rms = [float(np.sqrt(np.mean(np.sum(r ** 2, 1)))) for r, _ in board_residuals(res.lens, boards)]
+        rejected = [{**b.to_dict(), "rms_px": v} for b, v in zip(boards, rms) if v > GRID_REJECT_PX]
+        if rejected:
+            boards[:] = [b for b, v in zip(boards, rms) if v <= GRID_REJECT_PX]
+            res, fitted, held, auto = _run(job, curves)
+    t["solve_s"] = time.perf_counter() - t0
+    first = None
+    if refine and extracted:
+        t0 = time.perf_counter()
+        first = res.diagnostics
+        curves = CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]),
+                                                           res.lens, seed=seed)
+                                  for g in range(curves.n_groups)]) if len(images) > 1 else \
+            extract.refine_with_lens(curves, res.lens, seed=seed)  # each photo's curves on their own
+        res, fitted, held, auto = _run(job, curves)
+        t["refine_s"] = time.perf_counter() - t0
+    if grid_log:
+        res.diagnostics["boards"] = {
+            "n_boards": len(boards), "detection": grid_log, "rejected": rejected, "reject_px": GRID_REJECT_PX,
+            "boards": [b.to_dict(r) for b, (r, _) in zip(boards, board_residuals(res.lens, boards))]}
+    obs = {}
+    if observe:
+        t0 = time.perf_counter()
+        obs, more = _observe(job, res, fitted, auto, curves)
+        flags += more + judge(obs, method, measured, fov_deg)
+        t["observe_s"] = time.perf_counter() - t0
+    return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t, flags, obs, measured)
+
+
+def _inputs(image, images, curves, fov_deg, fov_tol_deg):
+    """The photos to calibrate (None with curves alone); UsageError for input that cannot be calibrated."""
     if images is not None:
         if image is not None or curves is not None:
             raise UsageError("give image, images or curves, not several")
@@ -391,21 +450,24 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         raise UsageError("calibrate needs an image or curves")
     if fov_deg is not None and not (0 < float(fov_deg) <= 360 and float(fov_tol_deg) > 0):
         raise UsageError(f"--fov must be in (0, 360] deg with a tolerance > 0, got {fov_deg} +- {fov_tol_deg}")
-    nominal = nominal_fov_deg if nominal_fov_deg is not None else fov_deg
-    note = progress or (lambda step: None)
-    t = {}
-    t0 = time.perf_counter()
+    return images
+
+
+def _circles(images, curves, circle, seed, note):
+    """The camera's image circle from its photos, when it is to be measured: ``(circle, method, measured,
+    flags)`` (Nones and no flags otherwise)."""
     spec = circle_spec(circle)
-    circ, method, measured, flags = None, None, None, []
     if images is not None and spec is not None and (curves is None or isinstance(spec, tuple) or spec == "tangent"
                                                     or curves.circle is None):
         note("image circle")
-        circ, method, measured, flags = combine_circles([find_circle(im, spec, seed) for im in images])
-    t["circle_s"] = time.perf_counter() - t0
+        return combine_circles([find_circle(im, spec, seed) for im in images])
+    return None, None, None, []
 
-    t0 = time.perf_counter()
-    extracted = curves is None
-    if extracted:
+
+def _lines(images, curves, circ, method, mode, min_length_px, seed, nominal, note):
+    """The curves (extracted from the photos unless given) and the circle they are fitted with:
+    ``(curves, circle, method)``."""
+    if curves is None:
         note(f"lines of {len(images)} photo{'s' if len(images) > 1 else ''}")
         kw = {} if nominal is None else {"fov_deg": float(nominal)}
         full_frame = method == "full-frame"
@@ -421,214 +483,209 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
         curves.circle = tuple(circ)
     elif curves.circle is not None:
         circ, method = tuple(curves.circle), "truth"
-    t["lines_s"] = time.perf_counter() - t0
+    return curves, circ, method
 
-    boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
-    if not boards and (observe if grid is None else grid) and images is not None and extracted:
-        t0 = time.perf_counter()
-        note("checkerboards")
-        for k, im in enumerate(images):
-            found, log = detect_boards(im, group=k)
-            boards += found
-            grid_log.append(log)
-        t["grid_s"] = time.perf_counter() - t0
 
-    def fit(cs, name=solver, release=False, **extra):
-        """One solver on ``cs``; ``release``: the final solve also runs the release test of its pairs."""
-        if boards:
-            extra = {"boards": boards, **extra}
-        fitted, held = split_holdout(cs, holdout, seed)
-        if check:
-            check_degenerate(fitted, name, _centre(cs, circ))
-        last = {"release_test": True} if release else {}
-        res = _solve(name, fitted, nominal, max_points_per_curve, **extra, **({} if fov_deg is not None else last))
+@dataclass
+class _Job:
+    """What every fit of one calibration shares: the settings, the circle, the boards, the progress note,
+    the circle centre's uncertainty ``sc`` (px), the prior on the rim's field angle and whether auto's
+    families fit the centre (``centre_free``: only where the circle was not measured)."""
+
+    solver: str
+    nominal: float | None
+    max_points_per_curve: int | None
+    holdout: float
+    seed: int
+    check: bool
+    fov_deg: float | None
+    fov_tol_deg: float
+    circ: tuple | None
+    boards: list
+    note: object
+    sc: float = 0.0
+    prior: tuple | None = None
+    centre_free: bool = False
+
+
+def _fit(job, cs, name=None, release=False, **extra):
+    """One solver on ``cs``: ``(result, fitted, held)``; ``release``: the final solve also runs the release
+    test of its pairs; with a field-of-view prior, fitted again with the prior's weight at the first fit."""
+    name = job.solver if name is None else name
+    if job.boards:
+        extra = {"boards": job.boards, **extra}
+    fitted, held = split_holdout(cs, job.holdout, job.seed)
+    if job.check:
+        check_degenerate(fitted, name, _centre(cs, job.circ))
+    last = {"release_test": True} if release else {}
+    mp, nominal = job.max_points_per_curve, job.nominal
+    res = _solve(name, fitted, nominal, mp, **extra, **({} if job.fov_deg is not None else last))
+    check_fit(res, name, nominal)
+    if job.fov_deg is not None:
+        res = _solve(name, fitted, nominal, mp, prior=(float(job.fov_deg), prior_weight(res.diagnostics, job.fov_tol_deg)),
+                     **extra, **last)
         check_fit(res, name, nominal)
-        if fov_deg is not None:
-            res = _solve(name, fitted, nominal, max_points_per_curve,
-                         prior=(float(fov_deg), prior_weight(res.diagnostics, fov_tol_deg)), **extra, **last)
-            check_fit(res, name, nominal)
-        return res, fitted, held
+    return res, fitted, held
 
-    sc = 0.0
-    if method != "full-frame":
-        sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0)
-    prior = None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg))
-    # auto fits one centre for every family: the circle's where it was measured (its uncertainty joins
-    # each family's), so that the criterion compares shapes and not a shape against a shifted centre
-    centre_free = method == "full-frame" or circ is None
 
-    def measure(res, fitted, family=None):
-        """The uncertainty of one fit: correlation, statistics, the valley (as ``family`` can follow it)."""
-        F = residual_correlation(res.lens, fitted, res.diagnostics)
-        o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=sc)
-        o.update(residual_correlation=F, circle_centre_sigma_px=sc)
-        o.update(valley_probe(res.lens, fitted, res.diagnostics, prior, inflate=F, family=family, boards=boards))
-        if family is not None:  # the structure's own view of the valley, whatever the family and the prior
-            o["structure_valley_open"] = bool(valley_probe(res.lens, fitted, res.diagnostics, None,
-                                                           inflate=F, boards=boards)["a_range_open"])
-        return o
+def _measure(job, res, fitted, family=None):
+    """The uncertainty of one fit: correlation, statistics, the valley (as ``family`` can follow it)."""
+    F = residual_correlation(res.lens, fitted, res.diagnostics)
+    o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=job.sc)
+    o.update(residual_correlation=F, circle_centre_sigma_px=job.sc)
+    o.update(valley_probe(res.lens, fitted, res.diagnostics, job.prior, inflate=F, family=family, boards=job.boards))
+    if family is not None:  # the structure's own view of the valley, whatever the family and the prior
+        o["structure_valley_open"] = bool(valley_probe(res.lens, fitted, res.diagnostics, None,
+                                                       inflate=F, boards=job.boards)["a_range_open"])
+    return o
 
-    def heldout(cs, rows, fits):
-        """Leave-one-photo-out for ``auto`` on several photos: every candidate whose misfit the lines' own
-        residual covers (:func:`solvers.selection.within_residual`: the others the lines already rule out)
-        refitted without each photo in turn and scored on it (:func:`solvers.selection.heldout_objective`);
-        the sum over the folds goes into its row as ``heldout``.  A fold that some candidate cannot fit
-        is left out for all of them."""
-        ok = [i for i, f in enumerate(fits) if f is not None]
-        if not ok:
-            return
-        rb = min(float(rows[i]["rms_px"]) for i in ok)
-        cands = [i for i in ok if within_residual(rows[i]["rms_px"], rb)]
-        if len(cands) < 2:
-            return
-        folds = {i: [] for i in cands}
-        for g in range(cs.n_groups):
-            train, tb, test, hb = leave_one_out(cs, boards, g)
-            if not len(train) or (not len(test) and not hb):
-                continue
-            got = {}
-            for i in cands:
-                note(f"held-out fold: photo {g + 1} of {cs.n_groups} left out, {rows[i]['solver']}")
-                try:
-                    res, _, _ = fit(train, rows[i]["solver"], refine_centre=centre_free,
-                                    **({"boards": tb} if boards else {}))
-                except UsageError:
-                    got = None
-                    break
-                got[i] = {"photo": g, **heldout_objective(res.lens, test, hb, max_points_per_curve or 200)}
-            for i in (got or {}):
-                folds[i].append(got[i])
-        scored = [i for i in cands if folds[i]]
-        if len(scored) < 2:
-            return
-        total = {i: float(sum(f["total"] for f in folds[i])) for i in scored}
-        lead = min(scored, key=lambda i: (total[i], i))
-        for i in scored:
-            rows[i]["heldout"] = total[i]
-            rows[i]["heldout_z"] = float(heldout_z(folds[i], folds[lead]))
-            rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
 
-    def select(cs):
-        """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
-        rows, fits, errors = [], [], []
-        for k, name in enumerate(CANDIDATES):
-            note(f"family {k + 1} of {len(CANDIDATES)}: {name}")
-            try:
-                res, fitted, held = fit(cs, name, refine_centre=centre_free)
-            except UsageError as e:
-                rows.append({"solver": name, "error": str(e)})
-                fits.append(None)
-                errors.append(e)
-                continue
-            d = res.diagnostics
-            o = measure(res, fitted, d.get("family"))
-            lay = d.get("x_layout") or {}
-            rows.append({"solver": name, "family": d.get("family"), "k": int(lay.get("model", 0)) + int(lay.get("centre", 0)),
-                         "n_points": int(d.get("n_points") or 0), "rms_px": d.get("residual_rms_px"),
-                         "residual_rms_arcmin": d.get("residual_rms_arcmin"), "inflate": o["residual_correlation"],
-                         "stat_px_2sigma": 2.0 * float(o.get("sigma_px_mean", 0.0) or 0.0),
-                         "valley_px_2sigma": float(o.get("valley_px_2sigma", 0.0) or 0.0),
-                         "valley_open": bool(o.get("a_range_open")),
-                         "structure_open": bool(o.get("structure_valley_open")),
-                         "rim_theta_deg": d.get("rim_theta_deg")})
-            fits.append((res, fitted, held, o))
-        if cs.n_groups >= 2:
-            heldout(cs, rows, fits)
-        pick = choose(rows)
-        if pick["chosen"] is None:
-            raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
-        res, fitted, held, o = fits[pick["chosen"]]
-        table = pick["table"]
-        sel = {"candidates": table, "chosen": table[pick["chosen"]]["solver"],
-               "best": table[pick["best"]]["solver"], "assumed": pick["assumed"],
-               "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"],
-               "criterion": pick["criterion"]}
-        alt = None if pick["alternative"] is None else fits[pick["alternative"]][0]
-        res.diagnostics["selection"] = sel
-        res.diagnostics["solver"] = AUTO
-        res.diagnostics["chosen_solver"] = sel["chosen"]
-        return res, fitted, held, _Choice(o, sel, pick, alt, fits[pick["best"]][0], fits)
+def _heldout(job, cs, rows, fits):
+    """Leave-one-photo-out for ``auto`` on several photos: every candidate whose misfit the lines' own
+    residual covers (:func:`solvers.selection.within_residual`) refitted without each photo in turn, from
+    its fit to all photos, and scored on it (:func:`solvers.selection.heldout_objective`); the sum over the
+    folds goes into its row as ``heldout``.  A fold that some candidate cannot fit is left out for all."""
+    ok = [i for i, f in enumerate(fits) if f is not None]
+    if not ok:
+        return
+    rb = min(float(rows[i]["rms_px"]) for i in ok)
+    cands = [i for i in ok if within_residual(rows[i]["rms_px"], rb)]
+    if len(cands) < 2:
+        return
+    folds = {i: [] for i in cands}
+    for g in range(cs.n_groups):
+        train, tb, test, hb = leave_one_out(cs, job.boards, g)
+        if not len(train) or (not len(test) and not hb):
+            continue
+        got = {}
+        for i in cands:
+            job.note(f"held-out fold: photo {g + 1} of {cs.n_groups} left out, {rows[i]['solver']}")
+            try:  # a fold differs from the fit to all photos by one photo: it starts there
+                res, _, _ = _fit(job, train, rows[i]["solver"], refine_centre=job.centre_free,
+                                 x0=_model_vector(fits[i][0]), **({"boards": tb} if job.boards else {}))
+            except UsageError:
+                got = None
+                break
+            got[i] = {"photo": g, **heldout_objective(res.lens, test, hb, job.max_points_per_curve or 200)}
+        for i in (got or {}):
+            folds[i].append(got[i])
+    scored = [i for i in cands if folds[i]]
+    if len(scored) < 2:
+        return
+    total = {i: float(sum(f["total"] for f in folds[i])) for i in scored}
+    lead = min(scored, key=lambda i: (total[i], i))
+    for i in scored:
+        rows[i]["heldout"] = total[i]
+        rows[i]["heldout_z"] = float(heldout_z(folds[i], folds[lead]))
+        rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
 
-    def run(cs):
-        if solver == AUTO:
-            return select(cs)
-        note(f"fit {solver}")
-        return (*fit(cs), None)
 
-    t0 = time.perf_counter()
-    res, fitted, held, auto = run(curves)
-    rejected = []
-    if boards:  # a board whose lattice the fitted lens misses is no flat lattice (or a wrong detection)
-        rms = [float(np.sqrt(np.mean(np.sum(r ** 2, 1)))) for r, _ in board_residuals(res.lens, boards)]
-        rejected = [{**b.to_dict(), "rms_px": v} for b, v in zip(boards, rms) if v > GRID_REJECT_PX]
-        if rejected:
-            boards[:] = [b for b, v in zip(boards, rms) if v <= GRID_REJECT_PX]
-            res, fitted, held, auto = run(curves)
-    t["solve_s"] = time.perf_counter() - t0
-    first = None
-    if refine and extracted:
-        t0 = time.perf_counter()
-        first = res.diagnostics
-        if len(images) == 1:
-            curves = extract.refine_with_lens(curves, res.lens, seed=seed)
-        else:  # each photo's curves on their own: families never span photos
-            curves = CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]),
-                                                               res.lens, seed=seed)
-                                      for g in range(curves.n_groups)])
-        res, fitted, held, auto = run(curves)
-        t["refine_s"] = time.perf_counter() - t0
-    if grid_log:
-        res.diagnostics["boards"] = {
-            "n_boards": len(boards), "detection": grid_log, "rejected": rejected, "reject_px": GRID_REJECT_PX,
-            "boards": [b.to_dict(r) for b, (r, _) in zip(boards, board_residuals(res.lens, boards))]}
-    obs = {}
-    if observe:
-        t0 = time.perf_counter()
-        if res.diagnostics.get("constraints"):
-            # the release test of the enforced orthogonal pairs, on the final fit (refitted: the same
-            # inputs give the same lens; auto's families are fitted with the centre as select fits it)
-            again = {} if auto is None else {"refine_centre": centre_free}
-            note("release test of the orthogonal pairs")
-            rel, _, _ = fit(curves, res.diagnostics.get("chosen_solver") or solver, release=True, **again)
-            res.diagnostics["release_tests"] = rel.diagnostics.get("release_tests", [])
-        note("uncertainty")
-        if auto is None:
-            obs = measure(res, fitted)
-            obs.update(second_opinion(solver, res, obs["residual_correlation"],
-                                      lambda alt: _solve(alt, fitted, nominal, max_points_per_curve)))
-        else:
-            obs, sel, alt = dict(auto.obs), auto.sel, auto.alternative
-            obs["conditional_on_family"] = sel["chosen"] if sel["assumed"] else None
-            # the model uncertainty: the largest disagreement with a family the lines cannot tell apart
-            # (the best one excluded when the result already says it rests on another family)
-            cands = [i for i in auto.pick["alternatives"] if not (sel["assumed"] and i == auto.pick["best"])]
-            if alt is not None and not (sel["assumed"] and sel["alternative"] == sel["best"]):
-                cands.append(auto.pick["alternative"])
-            dis = {i: lens_disagreement(res.lens, auto.fits[i][0].lens) for i in dict.fromkeys(cands)}
-            if dis:
-                i = max(dis, key=lambda j: (dis[j], -j))
-                obs.update(alternative=auto.pick["table"][i]["solver"], alternative_credible=True,
-                           alternative_residual_arcmin=auto.fits[i][0].diagnostics.get("residual_rms_arcmin"),
-                           alternative_px=dis[i])
-            if sel["assumed"]:
-                rows = auto.pick["table"]
-                best, chosen = rows[auto.pick["best"]], rows[auto.pick["chosen"]]
-                flags.append(f"the best-fitting family ({sel['best']}) does not determine the lens (2-sigma "
-                             f"{best['uncertainty_px_2sigma']:.3g} px): this lens assumes the {sel['chosen']} "
-                             f"family, which fits the lines worse (chi2 {chosen['chi2']:.3g}) and differs from it "
-                             f"by {lens_disagreement(res.lens, auto.best.lens):.3g} px; would settle it: another "
-                             f"photo of the same camera, a target tilted against the optical axis, or the field "
-                             f"of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
-        bad = [r for r in res.diagnostics.get("release_tests", []) if r["contradicted"]]
-        if bad:  # what the contradicted pair can cost: how far the lens moves without it
-            gap = [lens_disagreement(res.lens, _lens.from_dict(r["released_lens"])) if r.get("released_lens")
-                   else float("inf") for r in bad]
-            k = int(np.argmax(gap))
-            obs["contradicted_pair"] = {"pair": bad[k]["pair"], "angle_deg": bad[k]["angle_deg"],
-                                        "tol_deg": bad[k]["tol_deg"], "released_px": float(gap[k]),
-                                        "n_contradicted": len(bad)}
-        if fov_deg is not None:
-            obs["fov_prior_deg"] = [float(fov_deg), float(fov_tol_deg)]
-        flags += judge(obs, method, measured, fov_deg)
-        t["observe_s"] = time.perf_counter() - t0
-    return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t, flags, obs, measured)
+def _select(job, cs):
+    """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
+    rows, fits, errors = [], [], []
+    for k, name in enumerate(CANDIDATES):
+        job.note(f"family {k + 1} of {len(CANDIDATES)}: {name}")
+        try:
+            res, fitted, held = _fit(job, cs, name, refine_centre=job.centre_free)
+        except UsageError as e:
+            rows.append({"solver": name, "error": str(e)})
+            fits.append(None)
+            errors.append(e)
+            continue
+        d = res.diagnostics
+        o = _measure(job, res, fitted, d.get("family"))
+        lay = d.get("x_layout") or {}
+        rows.append({"solver": name, "family": d.get("family"), "k": int(lay.get("model", 0)) + int(lay.get("centre", 0)),
+                     "n_points": int(d.get("n_points") or 0), "rms_px": d.get("residual_rms_px"),
+                     "residual_rms_arcmin": d.get("residual_rms_arcmin"), "inflate": o["residual_correlation"],
+                     "stat_px_2sigma": 2.0 * float(o.get("sigma_px_mean", 0.0) or 0.0),
+                     "valley_px_2sigma": float(o.get("valley_px_2sigma", 0.0) or 0.0),
+                     "valley_open": bool(o.get("a_range_open")),
+                     "structure_open": bool(o.get("structure_valley_open")),
+                     "rim_theta_deg": d.get("rim_theta_deg")})
+        fits.append((res, fitted, held, o))
+    if cs.n_groups >= 2:
+        _heldout(job, cs, rows, fits)
+    pick = choose(rows)
+    if pick["chosen"] is None:
+        raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
+    res, fitted, held, o = fits[pick["chosen"]]
+    table = pick["table"]
+    sel = {"candidates": table, "chosen": table[pick["chosen"]]["solver"],
+           "best": table[pick["best"]]["solver"], "assumed": pick["assumed"],
+           "alternative": None if pick["alternative"] is None else table[pick["alternative"]]["solver"],
+           "criterion": pick["criterion"]}
+    alt = None if pick["alternative"] is None else fits[pick["alternative"]][0]
+    res.diagnostics["selection"] = sel
+    res.diagnostics["solver"] = AUTO
+    res.diagnostics["chosen_solver"] = sel["chosen"]
+    return res, fitted, held, _Choice(o, sel, pick, alt, fits[pick["best"]][0], fits)
+
+
+def _run(job, cs):
+    """The solver (``auto``'s choice among the candidates, or the one named) on ``cs``:
+    ``(result, fitted, held, auto's choice or None)``."""
+    if job.solver == AUTO:
+        return _select(job, cs)
+    job.note(f"fit {job.solver}")
+    return (*_fit(job, cs), None)
+
+
+def _observe(job, res, fitted, auto, curves):
+    """The stated uncertainty of the result (:func:`observability` and the valley; for ``auto`` the model
+    uncertainty among the families the lines cannot tell apart) and the release test of its pairs:
+    ``(obs, flags)``."""
+    if res.diagnostics.get("constraints"):
+        # the release test of the enforced orthogonal pairs, on the final fit (refitted from its lens:
+        # the same inputs give the same lens; auto's families are fitted with the centre as select fits it)
+        again = {} if auto is None else {"refine_centre": job.centre_free}
+        job.note("release test of the orthogonal pairs")
+        rel, _, _ = _fit(job, curves, res.diagnostics.get("chosen_solver") or job.solver, release=True,
+                         x0=_model_vector(res), **again)
+        res.diagnostics["release_tests"] = rel.diagnostics.get("release_tests", [])
+    job.note("uncertainty")
+    if auto is None:
+        obs = _measure(job, res, fitted)
+        obs.update(second_opinion(job.solver, res, obs["residual_correlation"],
+                                  lambda alt: _solve(alt, fitted, job.nominal, job.max_points_per_curve)))
+        flags = []
+    else:
+        obs, flags = _model_uncertainty(res, auto)
+    bad = [r for r in res.diagnostics.get("release_tests", []) if r["contradicted"]]
+    if bad:  # what the contradicted pair can cost: how far the lens moves without it
+        gap = [lens_disagreement(res.lens, _lens.from_dict(r["released_lens"])) if r.get("released_lens")
+               else float("inf") for r in bad]
+        k = int(np.argmax(gap))
+        obs["contradicted_pair"] = {"pair": bad[k]["pair"], "angle_deg": bad[k]["angle_deg"],
+                                    "tol_deg": bad[k]["tol_deg"], "released_px": float(gap[k]),
+                                    "n_contradicted": len(bad)}
+    if job.fov_deg is not None:
+        obs["fov_prior_deg"] = [float(job.fov_deg), float(job.fov_tol_deg)]
+    return obs, flags
+
+
+def _model_uncertainty(res, auto):
+    """``auto``'s uncertainty: the chosen fit's, with the largest disagreement with a family the lines cannot
+    tell apart (the best one excluded when the result already says it rests on another family), and the
+    flag when the result assumes a family the best-fitting one is not: ``(obs, flags)``."""
+    obs, sel, alt, flags = dict(auto.obs), auto.sel, auto.alternative, []
+    obs["conditional_on_family"] = sel["chosen"] if sel["assumed"] else None
+    cands = [i for i in auto.pick["alternatives"] if not (sel["assumed"] and i == auto.pick["best"])]
+    if alt is not None and not (sel["assumed"] and sel["alternative"] == sel["best"]):
+        cands.append(auto.pick["alternative"])
+    dis = {i: lens_disagreement(res.lens, auto.fits[i][0].lens) for i in dict.fromkeys(cands)}
+    if dis:
+        i = max(dis, key=lambda j: (dis[j], -j))
+        obs.update(alternative=auto.pick["table"][i]["solver"], alternative_credible=True,
+                   alternative_residual_arcmin=auto.fits[i][0].diagnostics.get("residual_rms_arcmin"),
+                   alternative_px=dis[i])
+    if sel["assumed"]:
+        rows = auto.pick["table"]
+        best, chosen = rows[auto.pick["best"]], rows[auto.pick["chosen"]]
+        flags.append(f"the best-fitting family ({sel['best']}) does not determine the lens (2-sigma "
+                     f"{best['uncertainty_px_2sigma']:.3g} px): this lens assumes the {sel['chosen']} "
+                     f"family, which fits the lines worse (chi2 {chosen['chi2']:.3g}) and differs from it "
+                     f"by {lens_disagreement(res.lens, auto.best.lens):.3g} px; would settle it: another "
+                     f"photo of the same camera, a target tilted against the optical axis, or the field "
+                     f"of view to a fraction of a degree (--fov DEG --fov-tol DEG)")
+    return obs, flags
