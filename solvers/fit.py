@@ -584,7 +584,7 @@ def compress(f, J, rel_floor=1e-15):
     sq = np.sqrt(np.where(keep, lam, 0.0))
     Jt = (sq[:, None] * V.T) * d[None, :]
     head = np.where(keep, (V.T @ (Js.T @ f)) / np.where(keep, sq, 1.0), 0.0)
-    tail = math.sqrt(max(float(f @ f) - float(head @ head), 0.0))
+    tail = math.sqrt(max(_sumsq(f) - _sumsq(head), 0.0))
     return np.concatenate([head, [tail]]), np.vstack([Jt, np.zeros((1, J.shape[1]))])
 
 
@@ -1143,4 +1143,9 @@ def parameter_covariance(jac, residuals, rel_floor=1e-12):
 def residual_variance(residuals, n_params):
     """The residuals' variance ``RSS / (n - p)``, ``p`` the fitted parameters (the one place it is computed)."""
     r = np.asarray(residuals, float)
-    return float(r @ r) / max(len(r) - int(n_params), 1)
+    return _sumsq(r) / max(len(r) - int(n_params), 1)
+
+
+def _sumsq(a):
+    """``a . a`` without BLAS's threaded dot product (which waits for a busy core on a loaded machine)."""
+    return float(np.einsum("i,i->", a, a))

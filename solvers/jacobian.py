@@ -48,7 +48,7 @@ def ray_tangents(model_of, x, layout, u, v):
             try:
                 _, Jd, Jq = m._project_jacobian(d)
                 B = tangent_basis(d)
-                G = -np.einsum("nij,njk->nik", B, np.linalg.inv(np.einsum("nij,njk->nik", Jd, B)))
+                G = -np.einsum("nij,njk->nik", B, _inv2(np.einsum("nij,njk->nik", Jd, B)))
                 D[:, :, :nm] = np.einsum("nij,njk->nik", G, Jq * m.vector_scales(R))
                 if nc:
                     D[:, :, nm:nm + 2] = G * R
@@ -59,6 +59,13 @@ def ray_tangents(model_of, x, layout, u, v):
     if np.any(bad):
         D[bad] = _ray_differences(model_of, x, nm + nc, u[bad], v[bad])
     return D
+
+
+def _inv2(A):
+    """Inverses of 2 x 2 matrices ``(N, 2, 2)`` in closed form (NaN where singular)."""
+    det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+    inv = np.stack([np.stack([A[:, 1, 1], -A[:, 0, 1]], 1), np.stack([-A[:, 1, 0], A[:, 0, 0]], 1)], 1)
+    return inv / np.where(det != 0, det, np.nan)[:, None, None]
 
 
 def _projects(m, u, v):
