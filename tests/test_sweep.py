@@ -59,6 +59,11 @@ def test_calibration_error_is_told_apart_from_resampling_error(small):
         assert abs(w["mosaic_ratio"] - t["mosaic_ratio"]) < 0.1 * t["mosaic_ratio"]
 
 
+def _na(v):
+    """Not available: None (not applicable) or NaN (not measured)."""
+    return v is None or math.isnan(v)
+
+
 def test_one_source_step_scores_as_the_whole_sweep(case, small):
     """A recovered-lens step corrects with that lens only, and its record is the whole sweep's (same floor)."""
     recs = S.sweep_step(case, 4.0, ["bilinear"], sources=["f+3%"])
@@ -70,9 +75,9 @@ def test_one_source_step_scores_as_the_whole_sweep(case, small):
                   "flicker_oracle", "flicker_ratio", "flicker_excess", "flicker_excess_ratio", "flicker_gt_change",
                   "magnification_median"):
             if r["method"] == S.GT and k in ("psnr_oracle", "ssim_oracle"):
-                assert math.isnan(r[k])       # the truth against the true lens's oracle: only when it is swept
+                assert r[k] is None           # the truth against the true lens's oracle: only when it is swept
                 continue
-            assert r[k] == w[k] or (math.isnan(r[k]) and math.isnan(w[k])), (r["method"], k)
+            assert r[k] == w[k] or (_na(r[k]) and _na(w[k])), (r["method"], k)
     with pytest.raises(KeyError, match="no lens source"):
         case.lenses(["no_such_source"])
 
@@ -102,7 +107,7 @@ def test_flicker_is_the_pan_measure_against_the_oracle(case, small):
     assert 15 < g["psnr_oracle"] < 60 and math.isnan(g["flicker_ratio"])   # the truth against the oracle: 26.5 dB
     off = S.sweep_step(S.SweepCase("plain", LENS, case.image, case.reference, flicker_steps=0, oracle=False),
                        4.0, ["bilinear"])
-    assert all(math.isnan(r["flicker_ratio"]) and math.isnan(r["psnr_oracle"]) for r in off)
+    assert all(math.isnan(r["flicker_ratio"]) and r["psnr_oracle"] is None for r in off)
 
 
 def test_a_memo_shares_the_oracle_between_steps(case, small):

@@ -200,7 +200,9 @@ def _score(out, out_ok, ref, ref_ok, mapping, floor):
     r = {"psnr": psnr(out, ref, valid), "ssim": ssim(out, ref, valid), "mosaic": mos["index"],
          "mosaic_ceiling": mos["ceiling"], "n_valid": int(valid.sum())}
     g = floor["mosaic"]
-    r["mosaic_ratio"] = r["mosaic"] / g if (g and math.isfinite(g)) else float("nan")
+    # not applicable (None, not NaN: NaN in a scored metric fails the task) where the ground truth has no
+    # mosaic index of its own (an output that shrinks)
+    r["mosaic_ratio"] = r["mosaic"] / g if (g and math.isfinite(g)) else None
     return r
 
 
@@ -302,7 +304,7 @@ def _sweep_step(case, scale, methods, sources, keep, with_tof):
                  "seconds": time.perf_counter() - t0}]
     nan = float("nan")
     gt = {**_base(case, scale, view), "lens_source": "true", "method": GT, "psnr": float("inf"), "ssim": 1.0,
-          "psnr_oracle": nan, "ssim_oracle": nan,
+          "psnr_oracle": None, "ssim_oracle": None,
           "mosaic": floor["mosaic"], "mosaic_gt": floor["mosaic"], "mosaic_ratio": 1.0,
           "magnification_median": floor["magnification_median"],
           "flicker": nan, "flicker_oracle": nan, "flicker_ratio": nan,
@@ -362,7 +364,7 @@ def _sweep_source(case, scale, view, src, lens, methods, ref, ref_ok, seq_gt, pe
     nan = float("nan")
     recs = {m: {**_base(case, scale, view), "lens_source": src, "method": m, "mosaic_gt": floor["mosaic"],
                 "flicker_gt_change": floor.get("flicker_gt_change", nan),
-                "magnification_median": floor["magnification_median"], "psnr_oracle": nan, "ssim_oracle": nan,
+                "magnification_median": floor["magnification_median"], "psnr_oracle": None, "ssim_oracle": None,
                 "flicker": nan, "flicker_oracle": nan, "flicker_ratio": nan, "flicker_excess": nan,
                 "flicker_excess_ratio": nan, "flicker_matched_ratio": nan, "pan_excess_ratio": nan, "error": None,
                 "seconds": 0.0} for m in methods}
