@@ -8,6 +8,19 @@ DATA = ROOT / "tests" / "data"
 SHARED = ROOT.parent / "shared"
 
 
+#: a suite of 16 circle tasks on 64 px renders: seconds to run, for the runner's own tests
+TINY = """
+name = "tiny"
+[render]
+size = 64
+spp = 4
+[circle]
+scenes = ["room", "darkroom", "corridor", "lines"]
+lenses = ["equidistant", "stereographic"]
+methods = ["tangent", "robust"]
+"""
+
+
 @pytest.fixture
 def shared_real():
     """../shared/data/real, or skip when the checkout has no shared/ beside it."""

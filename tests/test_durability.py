@@ -16,18 +16,8 @@ from harness.runner import executors, store as store_mod, tasks
 from harness.runner.store import Store, StoreError, config_hash
 from reports.report import write_results
 
-from .conftest import ROOT
+from .conftest import ROOT, TINY
 
-TINY = """
-name = "tiny"
-[render]
-size = 64
-spp = 4
-[circle]
-scenes = ["room", "darkroom", "corridor", "lines"]
-lenses = ["equidistant", "stereographic"]
-methods = ["tangent", "robust"]
-"""
 
 
 @pytest.fixture

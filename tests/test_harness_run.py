@@ -12,18 +12,8 @@ import pytest
 
 from harness.runner.suite import expand, load_suite
 
-from .conftest import ROOT
+from .conftest import ROOT, TINY
 
-TINY = """
-name = "tiny"
-[render]
-size = 64
-spp = 4
-[circle]
-scenes = ["room", "darkroom", "corridor", "lines"]
-lenses = ["equidistant", "stereographic"]
-methods = ["tangent", "robust"]
-"""
 
 
 @pytest.fixture(scope="module")
