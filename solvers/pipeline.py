@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -576,6 +577,24 @@ def _heldout(job, cs, rows, fits):
         rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
 
 
+def _auto_gave_up(job, rows):
+    """The one line of ``auto`` when no candidate family fitted: what it tried, why each failed (said once
+    per reason, not as one candidate's requirement) and what would settle it."""
+    reasons = {}
+    for r in rows:
+        msg = re.sub(r"^solver \S+ ", "", r.get("error") or "no result").split("; try ")[0]
+        reasons.setdefault(msg, []).append(r["solver"])
+    names = [r["solver"].split("+")[0] for r in rows]
+    tried = f"all {len(rows)} lens families ({', '.join(names)}, each with the room's orthogonal structure)"
+    why = "; ".join(f"{m} ({len(v)} of {len(rows)})" if len(reasons) > 1 else m for m, v in reasons.items())
+    settle = ["a checkerboard in view", "another photo of the same camera (several images)",
+              "--solver paper (the lines alone, no structure), best with --fov DEG (the field of view across "
+              "the image circle, from the lens's data sheet)"]
+    if job.circ is None:
+        settle.insert(0, "--circle CX,CY,R (no image circle was found)")
+    return UsageError(f"solver auto found no lens: {tried} failed: {why}; would settle it: {', '.join(settle)}")
+
+
 def _select(job, cs):
     """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
     rows, fits, errors = [], [], []
@@ -604,7 +623,7 @@ def _select(job, cs):
         _heldout(job, cs, rows, fits)
     pick = choose(rows)
     if pick["chosen"] is None:
-        raise errors[-1] if errors else UsageError("solver auto: no candidate family fitted")
+        raise _auto_gave_up(job, rows)
     res, fitted, held, o = fits[pick["chosen"]]
     table = pick["table"]
     sel = {"candidates": table, "chosen": table[pick["chosen"]]["solver"],

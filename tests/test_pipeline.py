@@ -43,6 +43,14 @@ def test_degenerate_curves_are_one_usage_error():
     one_family = cs.subset(np.nonzero(cs.families == cs.families[0])[0])
     with pytest.raises(UsageError, match="two parallel-line families"):
         pipeline.calibrate(curves=one_family, solver="paper+manhattan")
+    # auto says what it tried and what would settle it, not one candidate's requirement (issue 23, item 2)
+    with pytest.raises(UsageError) as e:
+        pipeline.calibrate(curves=one_family, solver="auto")
+    msg = str(e.value)
+    assert msg.startswith("solver auto found no lens: all 6 lens families") and "\n" not in msg
+    assert "needs two parallel-line families with >= 2 curves each, found 1" in msg
+    assert "solver paper+manhattan" not in msg and "another photo" in msg and "a checkerboard in view" in msg
+    assert "--solver paper (the lines alone" in msg and "--fov DEG" in msg
     with pytest.raises(UsageError, match="needs an image or curves"):
         pipeline.calibrate()
     with pytest.raises(UsageError, match="CX,CY,R"):
