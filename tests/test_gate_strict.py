@@ -11,17 +11,9 @@ import pytest
 from reports import gate
 
 from .conftest import ROOT
+from .conftest import TINY as _TINY
 
-TINY = """
-name = "tiny"
-[render]
-size = 64
-spp = 4
-[circle]
-scenes = ["room"]
-lenses = ["equidistant", "stereographic"]
-methods = ["tangent", "robust"]
-"""
+TINY = _TINY.replace('["room", "darkroom", "corridor", "lines"]', '["room"]')   # 4 circle tasks
 
 
 def harness(args, tmp_path, **kw):
