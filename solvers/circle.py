@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.special import ndtri
 
 from core.errors import UsageError
 
@@ -542,7 +543,6 @@ def outermost_edges(grey, centre, *, sigma=2.0, step=0.5, k_noise=6.0, min_step=
 
 def _normal_quantile(p):
     """The standard normal distribution's ``p`` quantile."""
-    from scipy.special import ndtri
     return float(ndtri(p))
 
 

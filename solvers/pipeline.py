@@ -597,7 +597,7 @@ def _auto_gave_up(job, rows):
 
 def _select(job, cs):
     """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
-    rows, fits, errors = [], [], []
+    rows, fits = [], []
     for k, name in enumerate(CANDIDATES):
         job.note(f"family {k + 1} of {len(CANDIDATES)}: {name}")
         try:
@@ -605,7 +605,6 @@ def _select(job, cs):
         except UsageError as e:
             rows.append({"solver": name, "error": str(e)})
             fits.append(None)
-            errors.append(e)
             continue
         d = res.diagnostics
         o = _measure(job, res, fitted, d.get("family"))

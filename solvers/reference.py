@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from core.errors import UsageError
-from core.lens import MODELS, LensModel
+from core.lens import LensModel
 
 #: a corner further than this many robust sigmas (1.4826 MAD of the pixel residuals) is an outlier
 REJECT_SIGMA = 3.0
@@ -225,9 +225,7 @@ def fit_reference(views, start: LensModel, *, reject_sigma=REJECT_SIGMA, max_rou
             break
         masks = new
     lens = prob.lens(x, check=True)
-    res = _pixel_residuals(prob, x)
     inl = np.concatenate(masks)
-    allr = np.concatenate(res)
     per_view = [float(np.sqrt(np.mean(r[m] ** 2))) if m.any() else float("nan") for r, m in zip(res, masks)]
     Rs, ts = zip(*prob.poses(x))
     return ReferenceFit(lens, list(Rs), list(ts), res, masks, float(np.sqrt(np.mean(allr[inl] ** 2))),
@@ -263,9 +261,3 @@ def board_residuals(lens: LensModel, views) -> list[float]:
         out.append(float(np.sqrt(np.mean(r ** 2))))
     return out
 
-
-def family(name: str):
-    """The zoo class of a model name (UsageError if unknown)."""
-    if name not in MODELS:
-        raise UsageError(f"unknown lens model {name!r}; valid: {', '.join(sorted(MODELS))}")
-    return MODELS[name]

@@ -16,7 +16,7 @@ from harness.runner import executors, store as store_mod, tasks
 from harness.runner.store import Store, StoreError, config_hash
 from reports.report import write_results
 
-from .conftest import ROOT, TINY
+from .conftest import ROOT, TINY, harness, run_tiny
 
 
 
@@ -31,13 +31,6 @@ def _strict_json(path):
         raise ValueError(f"not JSON: {tok}")
     with open(path) as fh:
         return json.load(fh, parse_constant=no_nan)
-
-
-def harness(args, tmp_path, faults=None, env=None, **kw):
-    e = dict(os.environ, HARNESS_TASK_MODULES="tests.faults", HARNESS_CACHE_DIR=str(tmp_path / "cache"),
-             HARNESS_FAULTS=json.dumps(faults or {"default": "ok"}), **(env or {}))
-    return subprocess.run([sys.executable, "-m", "harness", *args], cwd=ROOT, env=e, capture_output=True,
-                          text=True, timeout=300, **kw)
 
 
 def db_rows(out):
@@ -185,10 +178,7 @@ def test_the_heartbeat_renews_the_lease(tmp_path):
 
 def test_resume_takes_a_row_left_running_by_a_live_pid(tmp_path):
     suite = tmp_path / "tiny.toml"
-    suite.write_text(TINY)
-    out = str(tmp_path / "out")
-    assert harness(["run", "--suite", str(suite), "--out", out, "--no-progress", "--no-figures"],
-                   tmp_path).returncode == 0
+    out = run_tiny(tmp_path)
     db = sqlite3.connect(os.path.join(out, "results.sqlite"))
     # one row as the first schema left it: owner host:pid of a live process (this test), no lease;
     # one held by another host whose lease runs out in 3 s
@@ -306,11 +296,7 @@ def test_a_read_only_store_is_one_line(tmp_path):
 
 
 def test_report_into_an_unwritable_target_is_one_line(tmp_path):
-    suite = tmp_path / "tiny.toml"
-    suite.write_text(TINY)
-    out = str(tmp_path / "out")
-    assert harness(["run", "--suite", str(suite), "--out", out, "--no-progress", "--no-figures"],
-                   tmp_path).returncode == 0
+    out = run_tiny(tmp_path)
     os.remove(os.path.join(out, "results.json"))
     os.mkdir(os.path.join(out, "results.json"))    # what cannot be replaced
     r = harness(["report", out, "--no-figures"], tmp_path)

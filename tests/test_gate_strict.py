@@ -3,24 +3,15 @@
 impossible current values fail with one line."""
 import json
 import os
-import subprocess
-import sys
 
 import pytest
 
 from reports import gate
 
-from .conftest import ROOT
+from .conftest import ROOT, harness, run_tiny
 from .conftest import TINY as _TINY
 
 TINY = _TINY.replace('["room", "darkroom", "corridor", "lines"]', '["room"]')   # 4 circle tasks
-
-
-def harness(args, tmp_path, **kw):
-    env = dict(os.environ, HARNESS_TASK_MODULES="tests.faults", HARNESS_CACHE_DIR=str(tmp_path / "cache"),
-               HARNESS_FAULTS=json.dumps({"default": "ok"}))
-    return subprocess.run([sys.executable, "-m", "harness", *args], cwd=ROOT, env=env, capture_output=True,
-                          text=True, timeout=300, **kw)
 
 
 def _one_line(r, rc=2):
@@ -152,11 +143,7 @@ def test_run_help_names_every_built_in_suite(tmp_path):
 
 
 def test_report_compare_prints_its_deltas(tmp_path):
-    suite = tmp_path / "tiny.toml"
-    suite.write_text(TINY)
-    out = str(tmp_path / "out")
-    assert harness(["run", "--suite", str(suite), "--out", out, "--no-progress", "--no-figures"],
-                   tmp_path).returncode == 0
+    out = run_tiny(tmp_path)
     r = harness(["report", out, "--compare", out, "--no-figures"], tmp_path)
     assert r.returncode == 0, r.stderr
     assert f"Image circle and optical centre: this run − {out}" in r.stdout and "Δ centre_err_px" in r.stdout
