@@ -32,7 +32,8 @@ def ray_tangents(model_of, x, layout, u, v):
     ``nm`` vector entries (scaled by ``R``), then ``nc`` (0 or 2) of the centre (in units of ``R``), then
     entries the rays do not depend on (zero columns).
 
-    By implicit differentiation of the model's projection where it is defined
+    Forward through the model's unprojection where it is a closed formula (``LensModel._ray_jacobian``:
+    the paper's polynomials, OCamCalib's); elsewhere by implicit differentiation of its projection where it is defined
     (``project(ray(p; q); q) = p``: ``d ray = -B (J_ray B)^-1 J_q dq`` in the sphere's tangent plane
     ``B``, the model's own ``_project_jacobian``); the rows where it is not (an unchecked paper or
     OCamCalib member, the optimiser's, has no projection bracket, issue 26 item 3; a point the
@@ -42,17 +43,24 @@ def ray_tangents(model_of, x, layout, u, v):
     m = model_of(x)
     D = np.zeros((len(u), 3, len(x)))
     bad = np.ones(len(u), bool)
-    if len(u) and _projects(m, u[:8], v[:8]):
+    with np.errstate(all="ignore"):
+        direct = m._ray_jacobian(u, v) if len(u) else None
+    if direct is not None:  # the unprojection is a closed formula: forward through it
+        Jq, Jc = direct
+        D[:, :, :nm] = Jq * m.vector_scales(R)
+        if nc:
+            D[:, :, nm:nm + 2] = Jc * R
+        bad = ~np.all(np.isfinite(D), axis=(1, 2))
+    elif len(u) and _projects(m, u[:8], v[:8]):
         with np.errstate(all="ignore"):
             d, _ = m.rays(u, v)
             try:
-                _, Jd, Jq = m._project_jacobian(d)
+                px, Jd, Jq = m._project_jacobian(d)
                 B = tangent_basis(d)
                 G = -np.einsum("nij,njk->nik", B, _inv2(np.einsum("nij,njk->nik", Jd, B)))
                 D[:, :, :nm] = np.einsum("nij,njk->nik", G, Jq * m.vector_scales(R))
                 if nc:
                     D[:, :, nm:nm + 2] = G * R
-                px, _ = m._project(d)
                 bad = ~(np.all(np.isfinite(D), axis=(1, 2)) & (np.hypot(px[:, 0] - u, px[:, 1] - v) < 1e-6))
             except (np.linalg.LinAlgError, ValueError, FloatingPointError):
                 bad[:] = True

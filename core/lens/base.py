@@ -589,6 +589,13 @@ class LensModel:
         raise NotImplementedError
 
     # -- Jacobians ------------------------------------------------------------
+    def _ray_jacobian(self, u, v):
+        """``(d ray / d params (M, 3, P), d ray / d principal point (M, 3, 2))`` of :meth:`rays` at pixels
+        ``(u, v)``, where the unprojection is a closed formula; None where it is not (the fit then
+        differentiates the projection implicitly, :func:`solvers.jacobian.ray_tangents`).  Params as
+        :meth:`_project_jacobian`'s."""
+        return None
+
     def _project_jacobian(self, d):
         """Unit rays (M, 3) inside the FOV -> ``(pixels, d px/d ray (M, 2, 3), d px/d params (M, 2, P))``.
 

@@ -152,6 +152,35 @@ class OCamCalib(LensModel):
         Jp[:, 0, n + 2] = m[:, 1]  # du/de = xp
         return px, A[None] @ J, Jp
 
+    def _ray_jacobian(self, u, v):
+        """Forward through the unprojection ``n = (yp, xp, -ss(rho))`` (the affine map inverted, a closed
+        formula), then its normalisation."""
+        cx, cy = self.principal_point
+        U, V = u - cx, v - cy
+        c, d, e = self.c, self.d, self.e
+        det = c - d * e
+        xp, yp = (V - d * U) / det, (-e * V + c * U) / det
+        rho = np.hypot(xp, yp)
+        s, ds = horner(self.ss, rho), horner(poly_derivative(self.ss), rho)
+        n = np.stack([yp, xp, -s], 1)
+        norm = np.linalg.norm(n, axis=1)
+        r = n / norm[:, None]
+        P = (np.eye(3)[None] - r[:, :, None] * r[:, None, :]) / norm[:, None, None]  # d (n / |n|) / d n
+        k = len(self.ss)
+        dn = np.zeros((len(u), 3, k + 5))  # ss, c, d, e, then cx, cy
+        for i in range(k):
+            dn[:, 2, i] = -(rho ** i)
+        one = np.ones_like(U)
+        # d (xp, yp) by c, d, e, cx, cy
+        dxp = [-xp / det, (-U + e * xp) / det, d * xp / det, d * one / det, -one / det]
+        dyp = [(U - yp) / det, e * yp / det, (-V + d * yp) / det, -c * one / det, e * one / det]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for j, (a, b) in enumerate(zip(dxp, dyp)):
+                drho = np.where(rho > 0, (xp * a + yp * b) / np.where(rho > 0, rho, 1.0), 0.0)
+                dn[:, 0, k + j], dn[:, 1, k + j], dn[:, 2, k + j] = b, a, -ds * drho
+        J = np.einsum("nij,njk->nik", P, dn)
+        return J[:, :, :k + 3], J[:, :, k + 3:]
+
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point
         dr = v - cy

@@ -174,6 +174,31 @@ class PaperPoly(LensModel):
         px = np.array(self.principal_point) + np.stack([r * c, r * s], 1)
         return px, J, Jp
 
+    def _ray_jacobian(self, u, v):
+        """Forward through the unprojection: ``theta = sum k_i r^i`` and ``phi' = sum c_i phi^i`` are closed
+        formulas of the pixel's polar coordinates (the projection's inverses are not needed)."""
+        cx, cy = self.principal_point
+        xb, yb = u - cx, v - cy
+        r2 = xb * xb + yb * yb
+        r = np.sqrt(r2)
+        phi = np.mod(np.arctan2(yb, xb), TWO_PI)
+        kc, cc = self.k_coeffs, self.c_coeffs
+        theta, phi_p = horner(kc, r), horner(cc, phi)
+        st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi_p), np.cos(phi_p)
+        d_theta = np.stack([ct * cp, ct * sp, -st], 1)  # d ray / d theta
+        d_phi = np.stack([-st * sp, st * cp, np.zeros_like(st)], 1)  # d ray / d phi'
+        Jq = np.empty((len(u), 3, 9))
+        for i in range(1, 6):
+            Jq[:, :, i - 1] = d_theta * (r ** i)[:, None]
+        for i in range(1, 5):  # c5 follows from c1..c4 (phi'(2 pi) = 2 pi)
+            Jq[:, :, 4 + i] = d_phi * (phi ** i - phi ** 5 * TWO_PI ** (i - 5))[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dr = np.stack([-xb / r, -yb / r], 1)  # d r / d (cx, cy)
+            dphi = np.stack([yb / r2, -xb / r2], 1)
+        gt, gp = horner(poly_derivative(kc), r), horner(poly_derivative(cc), phi)
+        Jc = d_theta[:, :, None] * (gt[:, None] * dr)[:, None, :] + d_phi[:, :, None] * (gp[:, None] * dphi)[:, None, :]
+        return Jq, Jc
+
     def _unproject_xp(self, ops, u, v):
         cx, cy = self.principal_point
         xb = u - cx
