@@ -322,8 +322,9 @@ def _seed_pairs(pairs, labels, fam, fam_group):
 class _Problem:
     """The least-squares problem of one fit: the lens, the centre and the structures' rotations."""
 
-    def __init__(self, cls, pk, image_size, circle, nm, o):
-        self.cls, self.pk, self.image_size = cls, pk, image_size
+    def __init__(self, cls, pk, image_size, circle, nm, o, coarse=None):
+        self.cls, self.image_size = cls, image_size
+        self.full, self.coarse = pk, coarse
         self.cx0, self.cy0, self.R = circle
         self.nm, self.nc = nm, (2 if o.refine_centre else 0)
         self.residual, self.fov_deg, self.fov_weight = o.residual, o.fov_deg, o.fov_weight
@@ -338,7 +339,20 @@ class _Problem:
         self.s0 = 1.0
         self.boards, self.grid_weight = list(boards or ()), float(grid_weight)
         self._grid_key, self._grid, self._poses = None, None, {}
-        self._starts = np.concatenate([[0], np.cumsum(np.bincount(pk.idx, minlength=pk.n_curves))[:-1]])
+        self.use(coarse=False)
+
+    def use(self, coarse):
+        """Fit on the subsample of each curve's points (``coarse``, where there is one) or on all of them.
+
+        A subsampled point stands for ``n_full / n_coarse`` of its curve's points (its weight is the root of
+        that), so both problems have the same objective up to the subsampling of each curve.
+        """
+        pk = self.coarse if coarse and self.coarse is not None else self.full
+        counts = np.bincount(pk.idx, minlength=pk.n_curves)
+        full = np.bincount(self.full.idx, minlength=pk.n_curves)
+        self.pk = pk
+        self._starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self._point_w = np.sqrt(full / np.maximum(counts, 1))[pk.idx]
 
     # -- parameters
     def model_of(self, x):
@@ -379,8 +393,9 @@ class _Problem:
         return (d, dd) if tangents else d
 
     def free_analysis(self, x, labels):
-        rays, _ = self.model_of(x).rays(self.pk.u, self.pk.v)
-        return family_directions(rays, self.pk.idx, self.pk.n_curves, self.fam, labels)
+        pk = self.full  # every point: the directions' standard errors decide which pairs are orthogonal
+        rays, _ = self.model_of(x).rays(pk.u, pk.v)
+        return family_directions(rays, pk.idx, pk.n_curves, self.fam, labels)
 
     def set_structures(self, x, structures, pairs, labels):
         """Use ``structures`` (hard) or ``pairs`` (penalty) from ``x``: rotations start at the free directions."""
@@ -502,8 +517,8 @@ class _Problem:
 
     def _weights(self):
         """The weight of each part of the residual vector, in the order of :meth:`fun`."""
-        N = len(self.pk.u)
-        return (np.sqrt(self.w[self.pk.idx]), self.mweight * math.sqrt(N) / self.s0,
+        N = len(self.full.u)
+        return (np.sqrt(self.w[self.pk.idx]) * self._point_w, self.mweight * math.sqrt(N) / self.s0,
                 self.fov_weight * math.sqrt(N / len(self.rim_u)) / self.s0, self.grid_weight)
 
     def fun(self, x):
@@ -716,6 +731,11 @@ def _start_fovs(cls, nominal, given):
     return out
 
 
+#: points per curve of the fit's early solves (:attr:`FitOptions.coarse_points`); a curve's great circle is
+#: fixed by a few dozen points as well as by hundreds, and its residuals' sum is scaled to stand for all
+COARSE_POINTS = 24
+#: the subsample is used only where it keeps less than this fraction of the points
+COARSE_GAIN = 0.7
 #: the multi-start's nominal fields of view (deg), beside ``nominal_fov_deg``: the objective has
 #: several basins (a stiff model's start decides which one it ends in)
 MULTISTART_FOVS_DEG = (150.0, 220.0)
@@ -756,6 +776,10 @@ class FitOptions:
         Field of view of the (first) equidistant-like start.
     max_points_per_curve : int or None
         Keep at most this many points per curve (evenly spaced).
+    coarse_points : int or None
+        Points per curve (evenly spaced, each weighted for the points it stands for) of every solve but
+        the last: the structure rounds and the multi-start; the last solve starts at their solution and
+        uses every point.  None: every point throughout.
     x0 : sequence or None
         Start vector of the model part (``to_vector(R)``); no multi-start then.
     residual : {"pixel", "angle"} or None
@@ -802,6 +826,7 @@ class FitOptions:
     robust_scale: float = 3.0
     nominal_fov_deg: float = 185.0
     max_points_per_curve: int | None = None
+    coarse_points: int | None = COARSE_POINTS
     x0: object = None
     residual: str | None = None
     start_fovs_deg: object = None
@@ -897,13 +922,20 @@ def fit_curves(curves, family="paper_poly", options=None, **changes) -> FitResul
     x = np.concatenate([f.o.x0 if o.x0 is not None else start_vector(f.cls, f.cs.image_size, f.circle, f.theta_nom),
                         np.zeros(prob.nc)]).astype(float)
     log = {"rounds": [], "merged": [], "drops": {}, "pairs": set(), "sizes": None}
+    nc = prob.nm + prob.nc
+    prob.use(coarse=True)  # the structures and the starts on a subsample of each curve's points
     sol = _structure_rounds(f, x, log) if o.manhattan else f.solve(x)
     line_corr = None
     if prob.boards and o.grid_correlated:  # corners are independent, the curves' points F-fold correlated
+        prob.use(coarse=False)  # (the correlation along a curve is that of all its points)
         line_corr = run_correlation(prob.terms(sol.x)["res"], f.prob.pk.idx)
+        prob.use(coarse=True)
         prob.grid_weight = float(o.grid_weight) * math.sqrt(line_corr)
-        sol = f.solve(sol.x[:prob.nm + prob.nc], q=sol.x[prob.nm + prob.nc:])
+        sol = f.solve(sol.x[:nc], q=sol.x[nc:])
     sol, starts = _multistart(f, sol)
+    if prob.coarse is not None:  # the last solve on every point, from the subsample's solution
+        prob.use(coarse=False)
+        sol = f.solve(sol.x[:nc], q=sol.x[nc:])
     x_sol = _reanchor(prob, sol.x)
     rejected, rounds = [], 0
     if o.robust:
@@ -933,9 +965,13 @@ def _setup(curves, family, o):
         raise UsageError(f"the orthogonality constraints need >= 2 line families with >= 2 curves each, "
                          f"got {len(family_labels(key))}")
     pk = Packed.from_curves(cs, o.max_points_per_curve)
+    coarse = None
+    if o.coarse_points:
+        coarse = Packed.from_curves(cs, min(int(o.coarse_points), o.max_points_per_curve or len(pk.u)))
+        coarse = coarse if len(coarse.u) < COARSE_GAIN * len(pk.u) else None
     theta_nom = math.radians(o.nominal_fov_deg) / 2
     nm = len(o.x0) if o.x0 is not None else len(start_vector(cls, cs.image_size, (cx0, cy0, R), theta_nom))
-    prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, o)
+    prob = _Problem(cls, pk, cs.image_size, (cx0, cy0, R), nm, o, coarse)
     prob.circle_src = circle_src
     return _Fit(cls, family, cs, usable, rim, names, np.array([g for g, _ in names], int), prob,
                 (cx0, cy0, R), theta_nom, o)
