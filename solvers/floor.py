@@ -45,9 +45,11 @@ def best_member(true_lens, family, n=64, refine_centre=True):
     return est, reason
 
 
-def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True, max_nfev=2000, tol=1e-14):
+def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True, max_nfev=2000, tol=1e-14,
+               centre0=None):
     """The member of ``family`` whose rays at ``pixels`` are nearest to ``rays`` (least squares on the
-    chordal distance, the angle to first order), started at the vector ``x0`` (``to_vector(R)``).
+    chordal distance, the angle to first order), started at the vector ``x0`` (``to_vector(R)``) and the
+    centre offset ``centre0`` (in units of R from the circle's centre; default none).
 
     Returns ``(model, scipy solution, number of model parameters)``; the model is unvalidated
     (``from_vector(check=False)``); its centre is free unless ``refine_centre=False``.
@@ -56,7 +58,8 @@ def fit_member(pixels, rays, family, image_size, circle, x0, refine_centre=True,
     cx, cy, R = circle
     x0 = np.asarray(x0, float)
     nm = len(x0)
-    x0 = np.concatenate([x0, np.zeros(2 if refine_centre else 0)])
+    x0 = np.concatenate([x0, (np.zeros(2) if centre0 is None else np.asarray(centre0, float)) if refine_centre
+                         else np.zeros(0)])
     px = np.asarray(pixels, float)
     a = np.asarray(rays, float)
 

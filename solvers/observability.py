@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from scipy.optimize import brentq
+
 from core.errors import UsageError
 from core.geometry import ARCMIN, best_rotation, disc_grid, field_angle, great_circle_residuals, ray_angle, valley_map
 from solvers.floor import fit_member
@@ -266,13 +268,10 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         """The farthest admissible ``a`` from 1 towards the grid's ``direction`` end, and whether it is the edge."""
         grid = a_values[a_values > 1.0] if direction > 0 else a_values[a_values < 1.0][::-1]
         inside = 1.0
-        for a in grid:  # walk out until the chi-square rises past the bound, then bisect (in log a)
+        for a in grid:  # walk out until the chi-square rises past the bound, then find the crossing (log a)
             if chi2(a) - c0 > VALLEY_CHI2:
-                lo, hi = math.log(inside), math.log(a)
-                for _ in range(12):
-                    mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if chi2(math.exp(mid)) - c0 <= VALLEY_CHI2 else (lo, mid)
-                return math.exp(lo), False
+                return math.exp(_crossing(lambda t: chi2(math.exp(t)) - c0 - VALLEY_CHI2,
+                                          math.log(inside), math.log(a))), False
             inside = a
         return inside, True
 
@@ -289,6 +288,22 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
             worst_am = max(worst_am, float(np.mean(ray_angle(r[qok], valley_map(r[qok], a))) * ARCMIN))
     return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
             "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
+
+def _crossing(f, inside, outside, rel=2.0 ** -12):
+    """The end of ``[inside, outside]`` where ``f`` (<= 0 at ``inside``, > 0 at ``outside``) crosses zero, to
+    ``rel`` of the interval, on the admissible side: Brent's method, where a smooth chi-square needs a few
+    evaluations for what bisection needs twelve (the same end, to ``rel``)."""
+    tol = rel * abs(outside - inside)
+    try:
+        t = brentq(f, inside, outside, xtol=tol, rtol=4 * np.finfo(float).eps)
+    except (ValueError, RuntimeError):  # no sign change after all (a non-finite value): bisect
+        lo, hi = inside, outside
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if f(mid) <= 0 else (lo, mid)
+        return lo
+    return t
+
 
 def family_miss(lens, family, pixels, rays, diagnostics, max_points=VALLEY_FAMILY_POINTS):
     """What the lines charge ``family`` for moving along the valley to ``a``: a function ``a -> chi2``.
@@ -319,9 +334,15 @@ def family_miss(lens, family, pixels, rays, diagnostics, max_points=VALLEY_FAMIL
     R = float(diagnostics["circle"][2])
     pp = tuple(float(v) for v in lens.principal_point)
     s = max(float(diagnostics.get("residual_rms_arcmin") or 0.0) / ARCMIN, 1e-12)
+    fitted = {}  # a -> the member's vector: the fit at a starts from the one at the nearest a done
+
     def miss2(a):
         target = valley_map(d, a)
-        m, _, _ = fit_member(pts, target, family, lens.image_size, (*pp, R), x0, True, max_nfev=100, tol=1e-10)
+        near = min(fitted, key=lambda b: abs(math.log(b / a)), default=None)
+        start, k = (x0, None) if near is None else fitted[near]
+        m, sol, _ = fit_member(pts, target, family, lens.image_size, (*pp, R), start, True, max_nfev=100,
+                               tol=1e-10, centre0=k)
+        fitted[a] = (sol.x[:nm], sol.x[nm:])
         b, bok = m.rays(pts[:, 0], pts[:, 1])
         bok &= np.all(np.isfinite(b), axis=1)
         if np.count_nonzero(bok) < 0.9 * len(pts):
