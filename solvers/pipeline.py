@@ -301,7 +301,8 @@ def combine_circles(found):
 
 def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
               fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
-              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0, progress=None) -> Calibration:
+              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0, progress=None,
+              jobs=1) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
 
     Parameters
@@ -368,6 +369,9 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     progress : callable, optional
         Called with a short line as each step begins (the circle, the lines, the boards, each family's
         fit, each held-out fold, the release test, the uncertainty): the command's progress display.
+    jobs : int
+        Processes for ``auto``'s independent fits (its families, its held-out folds; :func:`parallel_map`);
+        the answer does not depend on it.  1 inside a suite, whose task pool owns the cores.
 
     Returns
     -------
@@ -396,7 +400,7 @@ def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, ci
     job = _Job(solver, nominal, max_points_per_curve, holdout, seed, check, fov_deg, fov_tol_deg, circ, boards, note,
                sc=float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0,
                prior=None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg)),
-               centre_free=method == "full-frame" or circ is None)
+               centre_free=method == "full-frame" or circ is None, jobs=max(1, int(jobs)))
     t0 = time.perf_counter()
     res, fitted, held, auto = _run(job, curves)
     rejected = []
@@ -486,8 +490,9 @@ def _lines(images, curves, circ, method, mode, min_length_px, seed, nominal, not
 @dataclass
 class _Job:
     """What every fit of one calibration shares: the settings, the circle, the boards, the progress note,
-    the circle centre's uncertainty ``sc`` (px), the prior on the rim's field angle and whether auto's
-    families fit the centre (``centre_free``: only where the circle was not measured)."""
+    the circle centre's uncertainty ``sc`` (px), the prior on the rim's field angle, whether auto's
+    families fit the centre (``centre_free``: only where the circle was not measured) and the processes
+    its independent fits may use (``jobs``, :func:`parallel_map`)."""
 
     solver: str
     nominal: float | None
@@ -503,6 +508,7 @@ class _Job:
     sc: float = 0.0
     prior: tuple | None = None
     centre_free: bool = False
+    jobs: int = 1
 
 
 def _fit(job, cs, name=None, release=False, **extra):
@@ -549,23 +555,24 @@ def _heldout(job, cs, rows, fits):
     cands = [i for i in ok if within_residual(rows[i]["rms_px"], rb)]
     if len(cands) < 2:
         return
+    splits = {g: leave_one_out(cs, job.boards, g) for g in range(cs.n_groups)}
+    splits = {g: sp for g, sp in splits.items() if len(sp[0]) and (len(sp[2]) or sp[3])}
+    work = [(g, i) for g in splits for i in cands]
+
+    def one(gi):  # a fold differs from the fit to all photos by one photo: it starts there
+        g, i = gi
+        train, tb, test, hb = splits[g]
+        res, _, _ = _fit(job, train, rows[i]["solver"], refine_centre=job.centre_free,
+                         x0=_model_vector(fits[i][0]), **({"boards": tb} if job.boards else {}))
+        return {"photo": g, **heldout_objective(res.lens, test, hb, job.max_points_per_curve or 200)}
+
+    done = dict(zip(work, parallel_map(one, work, job.jobs, lambda k: job.note(
+        f"held-out fold: photo {work[k][0] + 1} of {cs.n_groups} left out, {rows[work[k][1]]['solver']}"))))
     folds = {i: [] for i in cands}
-    for g in range(cs.n_groups):
-        train, tb, test, hb = leave_one_out(cs, job.boards, g)
-        if not len(train) or (not len(test) and not hb):
-            continue
-        got = {}
-        for i in cands:
-            job.note(f"held-out fold: photo {g + 1} of {cs.n_groups} left out, {rows[i]['solver']}")
-            try:  # a fold differs from the fit to all photos by one photo: it starts there
-                res, _, _ = _fit(job, train, rows[i]["solver"], refine_centre=job.centre_free,
-                                 x0=_model_vector(fits[i][0]), **({"boards": tb} if job.boards else {}))
-            except UsageError:
-                got = None
-                break
-            got[i] = {"photo": g, **heldout_objective(res.lens, test, hb, job.max_points_per_curve or 200)}
-        for i in (got or {}):
-            folds[i].append(got[i])
+    for g in splits:
+        if all(done[(g, i)][0] for i in cands):  # a fold some candidate cannot fit counts for none
+            for i in cands:
+                folds[i].append(done[(g, i)][1])
     scored = [i for i in cands if folds[i]]
     if len(scored) < 2:
         return
@@ -575,6 +582,50 @@ def _heldout(job, cs, rows, fits):
         rows[i]["heldout"] = total[i]
         rows[i]["heldout_z"] = float(heldout_z(folds[i], folds[lead]))
         rows[i]["heldout_folds"] = [{k: v for k, v in f.items() if not k.startswith("_")} for f in folds[i]]
+
+
+_FORKED = None  # (function, items) of the running parallel_map, inherited by its forked workers
+
+
+def _forked(k):
+    fn, items = _FORKED
+    try:
+        return True, fn(items[k])
+    except UsageError as e:
+        return False, e
+
+
+def parallel_map(fn, items, jobs=1, note=None):
+    """``[(True, fn(item)) or (False, its UsageError) for item in items]``, in order, on up to ``jobs`` forked
+    processes (serially for one job or one item, where the platform cannot fork, or inside a daemonic worker).
+
+    ``fn`` reaches the workers by the fork (it may be a closure); its results come back pickled.  ``note(k)``
+    is called in this process as item ``k`` begins (serially) or is done (in parallel).
+    """
+    import multiprocessing as mp
+
+    global _FORKED
+    note = note or (lambda k: None)
+    n = min(int(jobs), len(items))
+    if n <= 1 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+        out = []
+        for k, item in enumerate(items):
+            note(k)
+            try:
+                out.append((True, fn(item)))
+            except UsageError as e:
+                out.append((False, e))
+        return out
+    _FORKED = (fn, list(items))
+    try:
+        with mp.get_context("fork").Pool(n) as pool:
+            out = []
+            for k, r in enumerate(pool.imap(_forked, range(len(items)))):
+                note(k)
+                out.append(r)
+            return out
+    finally:
+        _FORKED = None
 
 
 def _auto_gave_up(job, rows):
@@ -598,16 +649,20 @@ def _auto_gave_up(job, rows):
 def _select(job, cs):
     """``auto``: every candidate family fitted and measured, one chosen (:func:`solvers.selection.choose`)."""
     rows, fits = [], []
-    for k, name in enumerate(CANDIDATES):
-        job.note(f"family {k + 1} of {len(CANDIDATES)}: {name}")
-        try:
-            res, fitted, held = _fit(job, cs, name, refine_centre=job.centre_free)
-        except UsageError as e:
-            rows.append({"solver": name, "error": str(e)})
+
+    def one(name):
+        res, fitted, held = _fit(job, cs, name, refine_centre=job.centre_free)
+        return res, fitted, held, _measure(job, res, fitted, res.diagnostics.get("family"))
+
+    done = parallel_map(one, CANDIDATES, job.jobs,
+                        lambda k: job.note(f"family {k + 1} of {len(CANDIDATES)}: {CANDIDATES[k]}"))
+    for name, (ok, got) in zip(CANDIDATES, done):
+        if not ok:
+            rows.append({"solver": name, "error": str(got)})
             fits.append(None)
             continue
+        res, fitted, held, o = got
         d = res.diagnostics
-        o = _measure(job, res, fitted, d.get("family"))
         lay = d.get("x_layout") or {}
         rows.append({"solver": name, "family": d.get("family"), "k": int(lay.get("model", 0)) + int(lay.get("centre", 0)),
                      "n_points": int(d.get("n_points") or 0), "rms_px": d.get("residual_rms_px"),

@@ -99,6 +99,9 @@ def register(sub):
     p.add_argument("--refine", action="store_true",
                    help="after the fit, re-split/merge/group the curves with the fitted lens and fit again")
     p.add_argument("--no-correct", action="store_true", help="do not write corrected images")
+    p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
+                   help="processes for auto's independent fits (its families and held-out folds); the lens does "
+                        "not depend on it (default: the machine's cores, %(default)s)")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress line on stderr (shown only on a terminal: the step running and the time)")
     p.add_argument("--seed", type=int, default=D["seed"], help="seed of the RANSAC steps (default 0)")
@@ -160,7 +163,7 @@ def truth_curves(path):
 
 def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="auto", mode="auto",
               fov_deg=None, fov_tol_deg=1.0, start_fov_deg=185.0, min_length_px=None, max_points_per_curve=200,
-              refine=False, correct=True, seed=0, progress=None) -> dict:
+              refine=False, correct=True, seed=0, progress=None, jobs=1) -> dict:
     """The whole command as a function: :func:`solvers.pipeline.calibrate` on the image, then the files.
 
     ``image_paths``: one path, or the paths of several photos of one camera
@@ -186,7 +189,8 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     cal = pipeline.calibrate(images=None if curves is not None else imgs, image=img if curves is not None else None,
                              curves=curves, solver=solver, circle=circle, mode=mode, fov_deg=fov_deg,
                              fov_tol_deg=fov_tol_deg, nominal_fov_deg=start_fov_deg, min_length_px=min_length_px,
-                             max_points_per_curve=max_points_per_curve, refine=refine, seed=seed, progress=progress)
+                             max_points_per_curve=max_points_per_curve, refine=refine, seed=seed, progress=progress,
+                             jobs=jobs)
     t = {"read_s": read_s, **cal.timings}
     curves, circ = cal.curves, cal.circle
     imageio.make_folder(out, "--out")
@@ -225,6 +229,16 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     return diag
 
 
+def _jobs(text):
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--jobs must be an integer >= 1, got {text!r}")
+    return n
+
+
 def progress_line(enabled=True):
     """``(note, close)``: a one-line display on stderr of the step running, the steps done and the time
     (a tqdm bar, as ``run`` shows; only on a terminal, so that logs and tests see no extra line)."""
@@ -249,7 +263,8 @@ def run(args) -> int:
         d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
                       fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
                       min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
-                      refine=args.refine, correct=not args.no_correct, seed=args.seed, progress=note)
+                      refine=args.refine, correct=not args.no_correct, seed=args.seed, progress=note,
+                      jobs=args.jobs)
     finally:
         close()
     f = d["fit"]
