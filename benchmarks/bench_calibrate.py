@@ -3,7 +3,9 @@
     python benchmarks/bench_calibrate.py [--base /tmp/base] [--cases back1,urban3,render] [--threads 2]
 
 Each case runs the command line (``python -m harness calibrate IMAGES --out DIR``, its defaults:
-``auto``, corrected images written) in a fresh process of each tree under :mod:`cProfile`:
+``auto``, corrected images written) in a fresh process of each tree under :mod:`cProfile` (``--jobs 1``
+where the tree has it: the profile sees one process), then once more as a user runs it (no profiler, the
+tree's own defaults: ``--jobs`` the machine's cores):
 
 * ``back1``: the real urban photo imgBack1 (748 x 480; ``../shared/data/real/urban_back``),
 * ``urban3``: three urban photos as one group (imgBack1, 5, 9: the held-out folds),
@@ -54,7 +56,7 @@ STAGES = [
 ]
 
 CHILD = r"""
-import cProfile, json, pstats, sys, time
+import cProfile, json, os, pstats, sys, time
 tree, out, prof = sys.argv[1], sys.argv[2], sys.argv[3]
 imgs = sys.argv[4:]
 sys.path.insert(0, tree)
@@ -75,7 +77,7 @@ for mod in list(sys.modules.values()):  # every module that imported fit_curves 
 pr = cProfile.Profile()
 t, c = time.perf_counter(), time.process_time()
 pr.enable()
-rc = main(["calibrate", *imgs, "--out", out])
+rc = main(["calibrate", *imgs, "--out", out, *json.loads(os.environ.get("BENCH_EXTRA", "[]"))])
 pr.disable()
 wall, cpu = time.perf_counter() - t, time.process_time() - c
 pr.dump_stats(prof)
@@ -114,8 +116,23 @@ def _cases(names):
     return out
 
 
+def _supports_jobs(tree):
+    return "--jobs" in (Path(tree) / "harness" / "cli" / "calibrate.py").read_text()
+
+
+def _plain(tree, imgs, tmp, tag):
+    """Wall seconds of the command as a user runs it (no profiler; its own defaults, ``--jobs`` included)."""
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env["PYTHONPATH"] = str(tree)
+    t = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "harness", "calibrate", *imgs, "--out", str(Path(tmp) / f"{tag}_plain"),
+                        "--no-progress"], cwd=str(tree), env=env, capture_output=True, text=True)
+    return time.perf_counter() - t, p.returncode
+
+
 def _run(tree, imgs, tmp, tag, threads):
     env = dict(os.environ, PYTHONPATH=str(tree))
+    env["BENCH_EXTRA"] = json.dumps(["--jobs", "1"] if _supports_jobs(tree) else [])  # the profile sees one process
     for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env[k] = str(threads)
     prof = str(Path(tmp) / f"{tag}.prof")
@@ -196,9 +213,13 @@ def main():
                     fams[f] = fams.get(f, 0.0) + s
                 print(f"fits by family ({c}): " + ", ".join(f"{f} {s:.2f}" for f, s in fams.items()))
                 print(f"exit ({c}): {res[c]['rc']}; result: {res[c].get('result')}")
+            plain = {c: _plain(dict(trees)[c], imgs, tmp, f"{case}_{c}") for c in cols}
+            print("as run (no profiler, the command's defaults): "
+                  + ", ".join(f"{c} {w:.2f} s (exit {rc})" for c, (w, rc) in plain.items()))
             if len(cols) == 2:
                 print(f"ratio base / new: {res['base']['wall'] / res['new']['wall']:.2f}x wall, "
-                      f"{res['base']['cpu'] / res['new']['cpu']:.2f}x CPU")
+                      f"{res['base']['cpu'] / res['new']['cpu']:.2f}x CPU (profiled, one process each); "
+                      f"{plain['base'][0] / plain['new'][0]:.2f}x as run")
                 try:
                     mean, mx = _lens_gap(res["new"]["model"], res["base"]["model"])
                     print(f"lens new vs base: mean {mean:.4f} px, max {mx:.4f} px over the image circle")
