@@ -43,6 +43,7 @@ from solvers.extract.chains import (
 from solvers.extract.drawing import draw_curves
 from solvers.extract.families import curve_poles, group_families
 from solvers.extract.pipeline import (
+           ExtractOptions,
            choose_mode,
            extract_curves,
            lens_guess,
@@ -52,7 +53,7 @@ from solvers.extract.pipeline import (
 )
 from solvers.extract.points import Points, edge_points, ridge_points, ridge_points_multiscale
 
-__all__ = ["Points", "arc_length", "choose_mode", "curve_poles", "draw_curves", "edge_points", "extract_curves",
+__all__ = ["ExtractOptions", "Points", "arc_length", "choose_mode", "curve_poles", "draw_curves", "edge_points", "extract_curves",
            "great_circle", "group_families", "is_closed", "lens_guess", "link_points", "merge_curves",
            "pixel_rays", "px_angle_deg", "refine_with_lens", "ridge_points", "ridge_points_multiscale",
            "split_curves", "straighten_lens"]

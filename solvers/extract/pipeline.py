@@ -10,6 +10,7 @@ keeps ridges unless edges give far more straight length (:func:`choose_mode`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -158,10 +159,64 @@ def choose_mode(g, circle, sigmas, lens, split_tol_px, union_tol_deg, min_length
     return "ridge" if score["ridge"] >= 0.6 * score["edge"] else "edge"
 
 
-def extract_curves(image, circle=None, *, min_length_px=None, seed=0, mode="auto", sigmas=(1.5, 3.0),
-                   lens=None, fov_deg=185.0, split_tol_px=0.6, union_tol_deg=2.0, family_tol_deg=2.0,
-                   rim_margin_px=4.0, find_circle=True, straighten=True, keep_unlabelled_px=3.0,
-                   outlier_rms_factor=4.0) -> CurveSet:
+@dataclass
+class ExtractOptions:
+    """How :func:`extract_curves` extracts (every field has the default it uses).
+
+    Attributes
+    ----------
+    min_length_px : float or None
+        Drop curves shorter than this (default ``max(20, 0.05 * R)``).
+    seed : int
+        Seed of the RANSAC steps.
+    mode : 'auto' | 'ridge' | 'edge'
+        Thin-line centres, step edges, or chosen from the image (:func:`choose_mode`).
+    sigmas : sequence of float
+        Ridge scales (px); per pixel the best one is used.
+    lens : LensModel or None
+        Lens of the straightness test and the families (default :func:`lens_guess` from the circle and
+        ``fov_deg``).
+    fov_deg : float
+        The guess's field of view across the circle.
+    split_tol_px : float
+        Local straightness tolerance (px, an angle by the lens's scale at the centre): chains are split,
+        Douglas-Peucker style, until each piece is this close to one great circle, and pieces are merged
+        only when the join is (short pieces barely feel the guess's error, so this can be tight).
+    union_tol_deg, family_tol_deg : float
+        Tolerance of a merged curve as a whole (absorbs the guess's error); of the vanishing-direction
+        grouping.
+    rim_margin_px : float
+        Points closer than this to the rim are ignored (the rim's own edge).
+    find_circle : bool
+        Look for the image circle when none is given.
+    straighten : bool
+        Second pass: fit :func:`straighten_lens` to the first pass's curves and re-split, re-merge and
+        re-group under it with tight tolerances.
+    outlier_rms_factor : float or None
+        With ``straighten``: drop curves whose RMS distance to their great circle under the straightening
+        lens exceeds this times the median curve's (joined lines, curved objects); None keeps them.
+    keep_unlabelled_px : float or None
+        Curves in no family are kept only when at least this many times ``min_length_px`` long (short
+        family-less pieces are mostly junction and corner debris); None keeps them all.
+    """
+
+    min_length_px: float | None = None
+    seed: int = 0
+    mode: str = "auto"
+    sigmas: tuple = (1.5, 3.0)
+    lens: object = None
+    fov_deg: float = 185.0
+    split_tol_px: float = 0.6
+    union_tol_deg: float = 2.0
+    family_tol_deg: float = 2.0
+    rim_margin_px: float = 4.0
+    find_circle: bool = True
+    straighten: bool = True
+    keep_unlabelled_px: float | None = 3.0
+    outlier_rms_factor: float | None = 4.0
+
+
+def extract_curves(image, circle=None, options=None, **changes) -> CurveSet:
     """Curves (images of straight 3D lines) and their parallel families from a fisheye image.
 
     Parameters
@@ -169,106 +224,88 @@ def extract_curves(image, circle=None, *, min_length_px=None, seed=0, mode="auto
     image : array
         Grey or colour image.
     circle : (cx, cy, R) or None
-        Image circle; found by :func:`solvers.circle.circle_robust` when None
-        and ``find_circle`` (a full-frame image without a circle falls back to
-        the whole frame).
-    min_length_px : float or None
-        Drop curves shorter than this (default ``max(20, 0.05 * R)``).
-    seed : int
-        Seed of the RANSAC steps.
-    mode : 'auto' | 'ridge' | 'edge'
-        Thin-line centres, step edges, or chosen from the image.
-    sigmas : sequence of float
-        Ridge scales (px); per pixel the best one is used.
-    lens : LensModel or None
-        Lens used for the straightness test and the families (default
-        :func:`lens_guess` from the circle and ``fov_deg``).
-    split_tol_px : float
-        Local straightness tolerance (px, converted to an angle with the
-        lens's scale at the centre): chains are split, Douglas-Peucker style,
-        until each piece is this close to one great circle, and pieces are
-        merged only when the join is (short pieces barely feel the guess's
-        error, so this can be tight and still cut mild corners).
-    union_tol_deg : float
-        Tolerance of a merged curve as a whole (absorbs the guess's error).
-    family_tol_deg : float
-        Tolerance of the vanishing-direction grouping.
-    rim_margin_px : float
-        Points closer than this to the rim are ignored (the rim's own edge).
-    find_circle : bool
-        Look for the image circle when none is given.
-    straighten : bool
-        Second pass: fit :func:`straighten_lens` to the first pass's curves
-        and re-split/re-merge/re-group under it with tight tolerances.
-    outlier_rms_factor : float or None
-        With ``straighten``: drop curves whose RMS distance to their great
-        circle under the straightening lens exceeds this times the median
-        curve's (joined lines, curved objects); None keeps them.
-    keep_unlabelled_px : float or None
-        Curves in no family are kept only when at least this many times
-        ``min_length_px`` long (short family-less pieces are mostly junction
-        and corner debris); None keeps them all.
+        Image circle; found by :func:`solvers.circle.circle_robust` when None and ``find_circle`` (a
+        full-frame image without a circle falls back to the whole frame).
+    options : ExtractOptions, optional
+        How to extract; keyword ``changes`` override its fields (``extract_curves(im, seed=1)``).
 
     Returns
     -------
     CurveSet
         ``meta`` holds the mode, the lens used and counts.
     """
+    unknown = sorted(set(changes) - set(ExtractOptions.__dataclass_fields__))
+    if unknown:
+        raise UsageError(f"unknown extraction option(s) {', '.join(unknown)}")
+    o = replace(options or ExtractOptions(), **changes)
     g = to_grey(image)
     h, w = g.shape
-    if circle is None and find_circle:
-        try:
-            circle = circle_robust(g, seed=seed)
-        except UsageError:
-            circle = None
-    if circle is not None:
-        cx, cy, R = circle
-        yy, xx = np.mgrid[0:h, 0:w]
-        mask = np.hypot(xx - cx, yy - cy) < R - rim_margin_px
-    else:
-        mask = np.ones((h, w), bool)
-        R = 0.5 * math.hypot(w, h)
-    if lens is None:
-        lens = lens_guess((w, h), circle, fov_deg)
-    if min_length_px is None:
-        min_length_px = max(20.0, 0.05 * R)
+    circle, mask, R = _circle_mask(g, circle, o)
+    lens = o.lens if o.lens is not None else lens_guess((w, h), circle, o.fov_deg)
+    min_len = o.min_length_px if o.min_length_px is not None else max(20.0, 0.05 * R)
+    mode = o.mode
     if mode == "auto":
-        mode = choose_mode(g, circle, sigmas, lens, split_tol_px, union_tol_deg, min_length_px, rim_margin_px)
+        mode = choose_mode(g, circle, o.sigmas, lens, o.split_tol_px, o.union_tol_deg, min_len, o.rim_margin_px)
     if mode not in ("ridge", "edge"):
         raise UsageError(f"unknown extraction mode {mode!r}; valid: auto, ridge, edge")
-    P, chains, merged, gap_px = _first_pass(g, mask, mode, sigmas, lens, split_tol_px, union_tol_deg)
-    curves = [c for c in merged if arc_length(c) >= min_length_px and not is_closed(c)]
-    curves.sort(key=lambda c: -arc_length(c))
-    circ = None if circle is None else tuple(float(v) for v in circle)
+    P, chains, merged, gap_px = _first_pass(g, mask, mode, o.sigmas, lens, o.split_tol_px, o.union_tol_deg)
+    curves = _long_open(merged, min_len)
     meta = {"source": "extract", "mode": mode, "n_points": int(len(P)), "n_chains": len(chains),
-            "lens_guess": lens.to_dict(), "seed": seed}
-    if straighten and len(curves) >= 3:
-        # second pass: re-split and re-merge the pieces under a lens that straightens them
-        lens = straighten_lens(curves, (w, h), circle, fov_deg)
-        tol_deg = split_tol_px * px_angle_deg(lens)
-        pieces = split_curves(merged, lens, tol_deg)
-        merged = merge_curves(pieces, lens, gap_px=gap_px, local_tol_deg=tol_deg,
-                              tol_deg=max(3 * tol_deg, 0.2))
-        curves = [c for c in merged if arc_length(c) >= min_length_px and not is_closed(c)]
-        curves.sort(key=lambda c: -arc_length(c))
-        meta["lens_straighten"] = lens.to_dict()
-        if outlier_rms_factor is not None and len(curves) >= 5:
-            # a curve much less straight than the others under the straightening lens is
-            # two lines joined, or a curved object: drop it
-            rms = np.array([great_circle(pixel_rays(lens, c)[0])[1] for c in curves])
-            keep = rms <= outlier_rms_factor * max(float(np.median(rms)), 1e-9)
-            meta["dropped_outliers"] = int(np.count_nonzero(~keep))
-            curves = [c for c, k in zip(curves, keep) if k]
+            "lens_guess": lens.to_dict(), "seed": o.seed}
+    if o.straighten and len(curves) >= 3:
+        lens, curves = _second_pass(curves, merged, gap_px, (w, h), circle, min_len, o, meta)
+    circ = None if circle is None else tuple(float(v) for v in circle)
     cs = CurveSet(curves, None, (w, h), circ, None, meta)
     if len(cs):
-        cs.families = group_families(cs, lens, tol_deg=family_tol_deg if not straighten else family_tol_deg / 2,
-                                     seed=seed)
-        if keep_unlabelled_px is not None:
+        cs.families = group_families(cs, lens, tol_deg=o.family_tol_deg / (2 if o.straighten else 1), seed=o.seed)
+        if o.keep_unlabelled_px is not None:
             keep = [i for i, c in enumerate(cs.curves)
-                    if cs.families[i] >= 0 or arc_length(c) >= keep_unlabelled_px * min_length_px]
+                    if cs.families[i] >= 0 or arc_length(c) >= o.keep_unlabelled_px * min_len]
             meta["dropped_unlabelled"] = len(cs) - len(keep)
             cs = cs.subset(keep)
     return cs
+
+
+def _circle_mask(g, circle, o):
+    """The circle (found when None and ``o.find_circle``; None when none is), the mask of the pixels inside
+    it less ``o.rim_margin_px`` (the whole frame without a circle) and its radius (half the diagonal
+    without one)."""
+    h, w = g.shape
+    if circle is None and o.find_circle:
+        try:
+            circle = circle_robust(g, seed=o.seed)
+        except UsageError:
+            circle = None
+    if circle is None:
+        return None, np.ones((h, w), bool), 0.5 * math.hypot(w, h)
+    cx, cy, R = circle
+    yy, xx = np.mgrid[0:h, 0:w]
+    return circle, np.hypot(xx - cx, yy - cy) < R - o.rim_margin_px, R
+
+
+def _long_open(curves, min_length_px):
+    """The curves at least ``min_length_px`` long that are not closed, longest first."""
+    kept = [c for c in curves if arc_length(c) >= min_length_px and not is_closed(c)]
+    kept.sort(key=lambda c: -arc_length(c))
+    return kept
+
+
+def _second_pass(curves, merged, gap_px, size, circle, min_len, o, meta):
+    """The first pass's pieces re-split and re-merged under a lens that straightens its curves
+    (:func:`straighten_lens`), and the curves much less straight than the others under it dropped (two
+    lines joined, or a curved object): ``(that lens, the curves)``; ``meta`` records both."""
+    lens = straighten_lens(curves, size, circle, o.fov_deg)
+    tol_deg = o.split_tol_px * px_angle_deg(lens)
+    pieces = split_curves(merged, lens, tol_deg)
+    merged = merge_curves(pieces, lens, gap_px=gap_px, local_tol_deg=tol_deg, tol_deg=max(3 * tol_deg, 0.2))
+    curves = _long_open(merged, min_len)
+    meta["lens_straighten"] = lens.to_dict()
+    if o.outlier_rms_factor is not None and len(curves) >= 5:
+        rms = np.array([great_circle(pixel_rays(lens, c)[0])[1] for c in curves])
+        keep = rms <= o.outlier_rms_factor * max(float(np.median(rms)), 1e-9)
+        meta["dropped_outliers"] = int(np.count_nonzero(~keep))
+        curves = [c for c, k in zip(curves, keep) if k]
+    return lens, curves
 
 
 def refine_with_lens(curves: CurveSet, lens, *, split_tol_px=0.6, union_tol_deg=0.5, family_tol_deg=1.0,
