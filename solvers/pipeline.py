@@ -20,7 +20,7 @@ import math
 import os
 import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import cv2
@@ -34,6 +34,7 @@ from solvers.circle import circle_tangent, image_circle
 from solvers.curves import CurveSet
 from solvers.grid import board_residuals, detect_boards
 from solvers.observability import (
+    VALLEY_A,
     judge,
     lens_disagreement,
     observability,
@@ -299,139 +300,236 @@ def combine_circles(found):
     return (float(cx), float(cy), R), f"auto ({len(good)} of {len(found)} photos)", measured, flags
 
 
-def calibrate(image=None, *, images=None, curves=None, solver=DEFAULT_SOLVER, circle="auto", mode="auto", fov_deg=None,
-              fov_tol_deg=1.0, nominal_fov_deg=None, min_length_px=None, max_points_per_curve=None, refine=False,
-              holdout=0.0, check=True, observe=True, grid=None, boards=None, seed=0, progress=None,
-              jobs=1) -> Calibration:
+@dataclass
+class CalibrateOptions:
+    """How :func:`calibrate` calibrates (every field has the default the library uses; the command's
+    are :data:`COMMAND_DEFAULTS`).
+
+    Attributes
+    ----------
+    solver : str
+        A line solver of :data:`solvers.registry.SOLVERS` (default the well-posed ``paper+manhattan``;
+        ``paper`` is the paper's own), or ``'auto'``: every family of
+        :data:`solvers.selection.CANDIDATES` fitted and measured, the family chosen by the data
+        (:func:`solvers.selection.choose`; the table in ``diagnostics['selection']``).
+    circle : 'auto', 'tangent', (cx, cy, R), 'CX,CY,R' or None
+        The image circle: measured (:func:`solvers.circle.image_circle`; a circle the evidence does not
+        support makes the image full-frame), the paper's tangent method, a given circle, or None to let
+        the extraction look for one and fall back to the whole frame.
+    mode : 'auto', 'ridge' or 'edge'
+        Extraction of thin-line centres or step edges.
+    fov_deg, fov_tol_deg : float or None, float
+        The lens's nominal field of view across the image circle (the frame diagonal for a full-frame
+        image), from its data sheet, used as a Gaussian prior of standard deviation ``fov_tol_deg`` on
+        the field angle at the circle (:func:`prior_weight`). None: no prior.
+    nominal_fov_deg : float or None
+        The extraction's and the solver's starting guess and the collapse check (None: ``fov_deg``, else
+        the solver's default, 185).
+    min_length_px, max_points_per_curve : float or None, int or None
+        Drop extracted curves shorter than this; thin each curve to at most this many points.
+    refine : bool
+        Re-split, merge and group the extracted curves with the fitted lens, then fit again.
+    holdout : float
+        Fraction of each family's curves held out of the fit (:func:`split_holdout`).
+    check : bool
+        Refuse degenerate curves before fitting (:func:`check_degenerate`).
+    observe : bool
+        Propagate the fit's uncertainty (:func:`observability`) and flag what the data cannot
+        determine (:func:`judge`).
+    grid : bool or None
+        Look for a checkerboard in each photo (:func:`solvers.grid.detect_boards`) and fit its corners
+        as a planar lattice with the lines.  None: with ``observe`` (the command's path; the suite's
+        render tasks, which measure against the truth with ``observe=False``, stay without).
+    seed : int
+        Seed of the RANSAC steps and of the held-out split.
+    jobs : int
+        Processes for ``auto``'s independent fits (its families, its held-out folds;
+        :func:`parallel_map`); the answer does not depend on it.  1 inside a suite, whose task pool owns
+        the cores.
+    """
+
+    solver: str = DEFAULT_SOLVER
+    circle: object = "auto"
+    mode: str = "auto"
+    fov_deg: float | None = None
+    fov_tol_deg: float = 1.0
+    nominal_fov_deg: float | None = None
+    min_length_px: float | None = None
+    max_points_per_curve: int | None = None
+    refine: bool = False
+    holdout: float = 0.0
+    check: bool = True
+    observe: bool = True
+    grid: bool | None = None
+    seed: int = 0
+    jobs: int = 1
+
+
+def calibrate_options(options=None, **changes) -> CalibrateOptions:
+    """``options`` (default :class:`CalibrateOptions`) with ``changes``; UsageError for an unknown option."""
+    unknown = sorted(set(changes) - set(CalibrateOptions.__dataclass_fields__))
+    if unknown:
+        raise UsageError(f"unknown calibrate option(s) {', '.join(unknown)}")
+    return replace(options or CalibrateOptions(), **changes)
+
+
+def calibrate(image=None, *, images=None, curves=None, boards=None, options=None, progress=None,
+              **changes) -> Calibration:
     """Recover the lens of a fisheye image (or of given curves) from its straight lines.
 
     Parameters
     ----------
     image : ndarray, optional
-        The fisheye image (grey or BGR, any depth). Needed unless ``curves``
-        or ``images`` are given.
+        The fisheye image (grey or BGR, any depth). Needed unless ``curves`` or ``images`` are given.
     images : sequence of ndarray, optional
-        Several photos of one camera: one lens is fitted to all of them, each
-        photo with its own families and structure (its own rotation); their
-        circles are combined (:func:`combine_circles`).
+        Several photos of one camera: one lens is fitted to all of them, each photo with its own
+        families and structure (its own rotation); their circles are combined (:func:`combine_circles`).
     curves : CurveSet, optional
-        Line curves to fit (skips the extraction); their ``circle`` is used
-        unless ``circle`` names another.
-    solver : str
-        A line solver of :data:`solvers.registry.SOLVERS` (default the
-        well-posed ``paper+manhattan``; ``paper`` is the paper's own), or
-        ``'auto'``: every family of :data:`solvers.selection.CANDIDATES`
-        fitted and measured, the family chosen by the data
-        (:func:`solvers.selection.choose`; the table in
-        ``diagnostics['selection']``).
-    circle : 'auto', 'tangent', (cx, cy, R), 'CX,CY,R' or None
-        The image circle: measured (:func:`solvers.circle.image_circle`; a
-        circle the evidence does not support makes the image full-frame), the
-        paper's tangent method, a given circle, or None to let the extraction
-        look for one and fall back to the whole frame.
-    mode : 'auto', 'ridge' or 'edge'
-        Extraction of thin-line centres or step edges.
-    fov_deg, fov_tol_deg : float, optional
-        The lens's nominal field of view across the image circle (the frame
-        diagonal for a full-frame image), from its data sheet, used as a
-        Gaussian prior of standard deviation ``fov_tol_deg`` on the field
-        angle at the circle (:func:`prior_weight`). None: no prior.
-    nominal_fov_deg : float, optional
-        The extraction's and the solver's starting guess and the collapse
-        check (None: the solver's default, 185).
-    min_length_px : float, optional
-        Drop extracted curves shorter than this.
-    max_points_per_curve : int, optional
-        Thin each curve to at most this many points for the fit.
-    refine : bool
-        Re-split, merge and group the extracted curves with the fitted lens,
-        then fit again.
-    holdout : float
-        Fraction of each family's curves held out of the fit
-        (:func:`split_holdout`), for a held-out residual.
-    check : bool
-        Refuse degenerate curves before fitting (:func:`check_degenerate`).
-    observe : bool
-        Propagate the fit's uncertainty (:func:`observability`) and flag what
-        the data cannot determine (:func:`judge`).
-    grid : bool or None
-        Look for a checkerboard in each photo (:func:`solvers.grid.detect_boards`)
-        and fit its corners as a planar lattice with the lines (the fit's
-        ``boards``; the detections and their residuals at the result in
-        ``diagnostics['boards']``).  None: with ``observe`` (the command's
-        path; the suite's render tasks, which measure accuracy against the
-        truth with ``observe=False``, stay as they were).  Photos without a
-        board: no change.
+        Line curves to fit (skips the extraction); their ``circle`` is used unless ``circle`` names
+        another.
     boards : list of solvers.grid.Board, optional
         Checkerboards already found (the detection is skipped; with curves too).
-    seed : int
-        Seed of the RANSAC steps and of the held-out split.
+    options : CalibrateOptions, optional
+        How to calibrate; keyword ``changes`` override its fields (``calibrate(im, solver="auto")``).
     progress : callable, optional
         Called with a short line as each step begins (the circle, the lines, the boards, each family's
         fit, each held-out fold, the release test, the uncertainty): the command's progress display.
-    jobs : int
-        Processes for ``auto``'s independent fits (its families, its held-out folds; :func:`parallel_map`);
-        the answer does not depend on it.  1 inside a suite, whose task pool owns the cores.
 
     Returns
     -------
     Calibration
     """
-    images = _inputs(image, images, curves, fov_deg, fov_tol_deg)
-    nominal = nominal_fov_deg if nominal_fov_deg is not None else fov_deg
+    o = calibrate_options(options, **changes)
+    images = _inputs(image, images, curves, o.fov_deg, o.fov_tol_deg)
+    nominal = o.nominal_fov_deg if o.nominal_fov_deg is not None else o.fov_deg
     note = progress or (lambda step: None)
-    t = {}
-    t0 = time.perf_counter()
-    circ, method, measured, flags = _circles(images, curves, circle, seed, note)
-    t["circle_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t, clock = {}, _Clock()
+    circ, method, measured, flags = _circles(images, curves, o.circle, o.seed, note)
+    t["circle_s"] = clock.lap()
     extracted = curves is None
-    curves, circ, method = _lines(images, curves, circ, method, mode, min_length_px, seed, nominal, note)
-    t["lines_s"] = time.perf_counter() - t0
+    curves, circ, method = _lines(images, curves, circ, method, o.mode, o.min_length_px, o.seed, nominal, note)
+    t["lines_s"] = clock.lap()
     boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
-    if not boards and (observe if grid is None else grid) and images is not None and extracted:
-        t0 = time.perf_counter()
-        note("checkerboards")
-        for k, im in enumerate(images):
-            found, log = detect_boards(im, group=k)
-            boards += found
-            grid_log.append(log)
-        t["grid_s"] = time.perf_counter() - t0
-    job = _Job(solver, nominal, max_points_per_curve, holdout, seed, check, fov_deg, fov_tol_deg, circ, boards, note,
-               sc=float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0,
-               prior=None if fov_deg is None else (0.5 * float(fov_deg), 0.5 * float(fov_tol_deg)),
-               centre_free=method == "full-frame" or circ is None, jobs=max(1, int(jobs)))
-    t0 = time.perf_counter()
-    res, fitted, held, auto = _run(job, curves)
-    rejected = []
-    if boards:  # a board whose lattice the fitted lens misses is no flat lattice (or a wrong detection)
-        rms = [float(np.sqrt(np.mean(np.sum(r ** 2, 1)))) for r, _ in board_residuals(res.lens, boards)]
-        rejected = [{**b.to_dict(), "rms_px": v} for b, v in zip(boards, rms) if v > GRID_REJECT_PX]
-        if rejected:
-            boards[:] = [b for b, v in zip(boards, rms) if v <= GRID_REJECT_PX]
+    if not boards and (o.observe if o.grid is None else o.grid) and images is not None and extracted:
+        boards, grid_log = _detect(images, note)
+        t["grid_s"] = clock.lap()
+    job = _Job.of(o, nominal, circ, method, measured, boards, note)
+    res, fitted, held, auto, rejected = _solve_checking_boards(job, curves)
+    prior = None
+    if job.prior is not None and o.observe:  # a data sheet can be wrong: the lines alone judge its prior
+        prior = _prior_test(job, curves, res, auto)
+        if prior["contradicted"]:  # reported and flagged, not obeyed: the lens is the lines' alone
+            job = replace(job, fov_deg=None, prior=None)
             res, fitted, held, auto = _run(job, curves)
-    t["solve_s"] = time.perf_counter() - t0
+            flags.append(_prior_flag(prior))
+    t["solve_s"] = clock.lap()
     first = None
-    if refine and extracted:
-        t0 = time.perf_counter()
+    if o.refine and extracted:
         first = res.diagnostics
-        curves = CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]),
-                                                           res.lens, seed=seed)
-                                  for g in range(curves.n_groups)]) if len(images) > 1 else \
-            extract.refine_with_lens(curves, res.lens, seed=seed)  # each photo's curves on their own
+        curves = _refined(curves, res.lens, o.seed)
         res, fitted, held, auto = _run(job, curves)
-        t["refine_s"] = time.perf_counter() - t0
+        t["refine_s"] = clock.lap()
     if grid_log:
         res.diagnostics["boards"] = {
             "n_boards": len(boards), "detection": grid_log, "rejected": rejected, "reject_px": GRID_REJECT_PX,
-            "boards": [b.to_dict(r) for b, (r, _) in zip(boards, board_residuals(res.lens, boards))]}
+            "boards": [b.to_dict(r) for b, (r, _) in zip(job.boards, board_residuals(res.lens, job.boards))]}
     obs = {}
-    if observe:
-        t0 = time.perf_counter()
+    if o.observe:
         obs, more = _observe(job, res, fitted, auto, curves)
-        flags += more + judge(obs, method, measured, fov_deg)
-        t["observe_s"] = time.perf_counter() - t0
+        flags += more + judge(obs, method, measured, job.fov_deg)
+        if prior is not None:
+            obs["fov_prior"] = prior
+        t["observe_s"] = clock.lap()
     return Calibration(res.lens, res.diagnostics, curves, fitted, held, circ, method, first, t, flags, obs, measured)
+
+
+class _Clock:
+    """Seconds since the last lap."""
+
+    def __init__(self):
+        self.t = time.perf_counter()
+
+    def lap(self):
+        t, self.t = self.t, time.perf_counter()
+        return self.t - t
+
+
+def _detect(images, note):
+    """Every photo's checkerboards (:func:`solvers.grid.detect_boards`): ``(boards, the detection logs)``."""
+    note("checkerboards")
+    boards, logs = [], []
+    for k, im in enumerate(images):
+        found, log = detect_boards(im, group=k)
+        boards += found
+        logs.append(log)
+    return boards, logs
+
+
+def _solve_checking_boards(job, curves):
+    """:func:`_run`, and again without the boards whose lattice the fitted lens misses (no flat lattice, or a
+    wrong detection): ``(result, fitted, held, auto, the rejected boards' rows)``; ``job.boards`` keeps the
+    others."""
+    res, fitted, held, auto = _run(job, curves)
+    if not job.boards:
+        return res, fitted, held, auto, []
+    rms = [float(np.sqrt(np.mean(np.sum(r ** 2, 1)))) for r, _ in board_residuals(res.lens, job.boards)]
+    rejected = [{**b.to_dict(), "rms_px": v} for b, v in zip(job.boards, rms) if v > GRID_REJECT_PX]
+    if rejected:
+        job.boards[:] = [b for b, v in zip(job.boards, rms) if v <= GRID_REJECT_PX]
+        res, fitted, held, auto = _run(job, curves)
+    return res, fitted, held, auto, rejected
+
+
+#: a field-of-view prior further than this many standard deviations (its own and the lines', combined)
+#: from the field angle the lines give alone is contradicted by them: reported, flagged and not used
+PRIOR_CONTRADICTED_Z = 3.0
+
+
+def _prior_test(job, curves, res, auto):
+    """The lines' own verdict on the field-of-view prior (``job.prior``, on the rim's field angle).
+
+    The chosen solver is refitted without the prior (from the result); the rim's field angle it gives has
+    the standard deviation of its 2-sigma valley interval (:func:`valley_probe`, the weak direction of
+    lines) and of its local standard error, combined.  ``z`` is the prior's distance from it in the
+    standard deviations of both; beyond :data:`PRIOR_CONTRADICTED_Z` the prior is ``contradicted``,
+    unless the valley is open on the prior's side (the lines cannot bound the angle there).  Angles are
+    reported as fields of view across the circle (twice the rim's field angle), in degrees; the lines'
+    standard deviation is None where they cannot bound the angle.
+    """
+    free = replace(job, fov_deg=None, prior=None, note=lambda step: None)
+    name = res.diagnostics.get("chosen_solver") or job.solver
+    again = {} if auto is None else {"refine_centre": job.centre_free}
+    job.note("the field-of-view prior against the lines alone")
+    r0, fitted, _ = _fit(free, curves, name, x0=_model_vector(res), **again)
+    o = _measure(free, r0, fitted, r0.diagnostics.get("family") if auto is not None else None)
+    th, (pth, psd) = float(r0.diagnostics["rim_theta_deg"]), job.prior
+    s, c = math.sin(math.radians(th)), math.cos(math.radians(th))
+    a = o["a_range"][1] if pth > th else o["a_range"][0]
+    open_side = a >= VALLEY_A[-1] if pth > th else a <= VALLEY_A[0]
+    valley_sd = abs(math.degrees(math.atan2(a * s, c)) - th) / 2.0
+    sd = math.hypot(valley_sd, float(o.get("rim_theta_sigma_deg", 0.0) or 0.0))
+    z = abs(pth - th) / math.hypot(sd, psd)
+    return {"fov_deg": 2.0 * pth, "tol_deg": 2.0 * psd, "lines_fov_deg": 2.0 * th,
+            "lines_sigma_deg": None if open_side else 2.0 * sd, "lines_open": bool(open_side), "z": float(z), "z_max": PRIOR_CONTRADICTED_Z,
+            "contradicted": bool(z > PRIOR_CONTRADICTED_Z and not open_side), "lines_solver": name}
+
+
+def _prior_flag(p):
+    """The flag of a contradicted field-of-view prior: what the lines say instead, and what would settle it."""
+    return (f"the field-of-view prior {p['fov_deg']:.4g} +- {p['tol_deg']:.2g} deg is contradicted by the lines: "
+            f"alone they give {p['lines_fov_deg']:.4g} +- {p['lines_sigma_deg']:.2g} deg across the image circle "
+            f"({p['z']:.2g} standard deviations apart), so the prior was not used and this lens is the lines' "
+            f"alone; would settle it: the data sheet's field of view across the image circle (not the frame's "
+            f"diagonal or another lens's), or a wider --fov tolerance")
+
+
+def _refined(curves, lens, seed):
+    """The curves re-split, merged and grouped with ``lens`` (:func:`solvers.extract.refine_with_lens`),
+    each photo's on their own."""
+    if curves.n_groups <= 1:
+        return extract.refine_with_lens(curves, lens, seed=seed)
+    return CurveSet.concat([extract.refine_with_lens(curves.subset(np.nonzero(curves.groups == g)[0]), lens,
+                                                     seed=seed) for g in range(curves.n_groups)])
 
 
 def _inputs(image, images, curves, fov_deg, fov_tol_deg):
@@ -509,6 +607,15 @@ class _Job:
     prior: tuple | None = None
     centre_free: bool = False
     jobs: int = 1
+
+    @classmethod
+    def of(cls, o, nominal, circ, method, measured, boards, note):
+        """The job of options ``o`` with the circle found by ``method`` (its measurement ``measured``)."""
+        sc = float((measured or {}).get("sigma_centre_px", 0.0) or 0.0) if method != "full-frame" else 0.0
+        prior = None if o.fov_deg is None else (0.5 * float(o.fov_deg), 0.5 * float(o.fov_tol_deg))
+        return cls(o.solver, nominal, o.max_points_per_curve, o.holdout, o.seed, o.check, o.fov_deg,
+                   o.fov_tol_deg, circ, boards, note, sc=sc, prior=prior,
+                   centre_free=method == "full-frame" or circ is None, jobs=max(1, int(o.jobs)))
 
 
 def _fit(job, cs, name=None, release=False, **extra):

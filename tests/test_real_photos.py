@@ -13,6 +13,7 @@ from core.errors import UsageError
 from core.geometry import euler_rotation, field_angle
 from harness.cli import build_parser
 from harness.cli import main as cli_main
+from harness.cli.calibrate import fov_prior
 from harness.runner import tasks
 from harness.runner.suite import expand, load_suite
 from metrics import accuracy as acc
@@ -202,7 +203,8 @@ def test_the_default_suite_has_the_real_cases():
 
 def test_the_task_calibrates_as_the_command_line_does(tmp_path):
     args = build_parser().parse_args(["calibrate", "p.jpg", "--out", "o"])
-    cli = {"circle": args.circle, "mode": args.mode, "fov_deg": args.fov, "fov_tol_deg": args.fov_tol,
+    fov, tol = fov_prior(args.fov, args.fov_tol)
+    cli = {"circle": args.circle, "mode": args.mode, "fov_deg": fov, "fov_tol_deg": tol,
            "nominal_fov_deg": args.start_fov, "min_length_px": args.min_length,
            "max_points_per_curve": args.max_points_per_curve, "refine": args.refine, "seed": args.seed}
     assert tasks.CALIBRATE_DEFAULTS == cli

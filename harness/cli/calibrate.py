@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import time
 
@@ -48,13 +49,14 @@ EPILOG = """examples:
   python -m harness calibrate render/image.png --lines render/truth.json --out out/cal_truth
   python -m harness calibrate photo.jpg --circle 512,384,600 --solver equidistant --out out/photo
 
-  python -m harness calibrate photo.jpg --fov 185 --out out/photo   # the data sheet's field of view as a prior
+  python -m harness calibrate photo.jpg --fov 185+-3 --out out/photo   # the data sheet's field of view as a prior
 
 exit codes: 0 ok; 2 bad or degenerate input (unreadable image, fewer than three usable curves,
 all curves through the centre, too few families for the solver, no valid lens); 3 flagged: the
 model and diagnostics are written, but the data cannot determine the lens (a full-frame image
 without a field of view, a camera looking along the scene's axes, a single frontal target, two
-line families held orthogonal that are not when the fit is run without assuming it):
+line families held orthogonal that are not when the fit is run without assuming it, a --fov prior
+the lines contradict):
 the one line printed says what would settle it (another photo, --fov, a tilted target)."""
 
 
@@ -84,11 +86,13 @@ def register(sub):
                         "tangent method) or CX,CY,R in pixels")
     p.add_argument("--mode", default=D["mode"], choices=("auto", "ridge", "edge"),
                    help="extraction: thin-line centres (ridge), step edges (edge) or chosen (auto)")
-    p.add_argument("--fov", type=float, default=D["fov_deg"],
+    p.add_argument("--fov", type=fov_spec, default=None, metavar="DEG[+-TOL]",
                    help="the lens's nominal field of view from its data sheet (deg, across the image circle; "
-                        "the frame diagonal for a full-frame image), used as a prior of +- --fov-tol")
-    p.add_argument("--fov-tol", type=float, default=D["fov_tol_deg"],
-                   help="1-sigma tolerance of --fov (deg, default 1)")
+                        "the frame diagonal for a full-frame image), a prior on the scale of 1-sigma tolerance "
+                        "TOL (e.g. 185+-3 or 185±3; without TOL: --fov-tol); a prior the lines contradict "
+                        "beyond its tolerance is flagged and not used")
+    p.add_argument("--fov-tol", type=float, default=None,
+                   help=f"1-sigma tolerance of --fov DEG (deg, default {D['fov_tol_deg']:g})")
     p.add_argument("--start-fov", type=float, default=D["nominal_fov_deg"],
                    help="nominal field of view of the initial lens guess, for the extraction and the "
                         "solver's start (deg, default 185)")
@@ -229,6 +233,31 @@ def calibrate(image_paths, out, *, solver=COMMAND_SOLVER, lines="auto", circle="
     return diag
 
 
+def fov_spec(text):
+    """``--fov DEG[+-TOL]`` (``±``, ``+-`` or ``+/-``): ``(deg, tol or None)``; an argparse error otherwise."""
+    parts = re.split(r"\s*(?:±|\+/-|\+-)\s*", str(text).strip())
+    try:
+        vals = [float(v) for v in parts]
+    except ValueError:
+        vals = []
+    if len(vals) not in (1, 2) or not all(math.isfinite(v) for v in vals) or not 0 < vals[0] <= 360 \
+            or (len(vals) == 2 and vals[1] <= 0):
+        raise argparse.ArgumentTypeError(f"--fov must be DEG or DEG+-TOL with 0 < DEG <= 360 and TOL > 0 "
+                                         f"(e.g. 185 or 185+-3), got {text!r}")
+    return vals[0], (vals[1] if len(vals) == 2 else None)
+
+
+def fov_prior(fov, fov_tol):
+    """The prior ``(deg, tol)`` of ``--fov`` and ``--fov-tol`` (None, tol without --fov); UsageError when
+    both give a tolerance."""
+    if fov is None:
+        return None, D["fov_tol_deg"] if fov_tol is None else fov_tol
+    deg, tol = fov
+    if tol is not None and fov_tol is not None:
+        raise UsageError(f"the tolerance of --fov given twice ({tol:g} in --fov, {fov_tol:g} in --fov-tol)")
+    return deg, tol if tol is not None else (fov_tol if fov_tol is not None else D["fov_tol_deg"])
+
+
 def _jobs(text):
     try:
         n = int(text)
@@ -259,9 +288,10 @@ def progress_line(enabled=True):
 def run(args) -> int:
     exports = lens_cli.parse_exports(args.export) if args.export else []
     note, close = progress_line(not args.no_progress)
+    fov_deg, fov_tol_deg = fov_prior(args.fov, args.fov_tol)
     try:
         d = calibrate(args.image, args.out, solver=args.solver, lines=args.lines, circle=args.circle, mode=args.mode,
-                      fov_deg=args.fov, fov_tol_deg=args.fov_tol, start_fov_deg=args.start_fov,
+                      fov_deg=fov_deg, fov_tol_deg=fov_tol_deg, start_fov_deg=args.start_fov,
                       min_length_px=args.min_length, max_points_per_curve=args.max_points_per_curve,
                       refine=args.refine, correct=not args.no_correct, seed=args.seed, progress=note,
                       jobs=args.jobs)
