@@ -26,6 +26,10 @@ def drjit_ops(dr):
         select = staticmethod(dr.select)
 
         @staticmethod
+        def settled(new, old):  # a traced kernel has no early exit: the fixed count of iterations
+            return False
+
+        @staticmethod
         def asin(x):
             return dr.asin(dr.clip(x, -1.0, 1.0))
 

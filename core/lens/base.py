@@ -67,6 +67,12 @@ class NumpyOps:
     def select(cond, a, b):
         return np.where(cond, a, b)
 
+    @staticmethod
+    def settled(new, old):
+        """True when a fixed-point iteration has stopped moving (to rounding) at every element: numpy may
+        leave the loop early; a traced kernel (:mod:`scenes.drjit_ops`) runs its fixed count."""
+        return bool(np.all(np.abs(new - old) <= 4e-16 * (1.0 + np.abs(old))))
+
 
 #: samples of the one monotonicity grid (every model's check, every range)
 MONOTONIC_SAMPLES = 4097

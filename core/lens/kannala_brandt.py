@@ -95,8 +95,11 @@ class KannalaBrandt(LensModel):
         tmax = self.theta_max * 1.01
         theta = ops.minimum(td, tmax)
         for _ in range(NEWTON_ITERS):
+            prev = theta
             theta = theta - (self.theta_d(theta) - td) / self.dtheta_d(theta)
             theta = ops.minimum(ops.maximum(theta, 0.0), tmax)
+            if ops.settled(theta, prev):
+                break
         ok = ok & (ops.abs(self.theta_d(theta) - td) <= NEWTON_TOL * (1.0 + td))
         s = ops.sin(theta) / ops.maximum(td, 1e-30)
         return s * mx, s * my, ops.cos(theta), ok
