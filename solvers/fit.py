@@ -425,15 +425,20 @@ class _Problem:
         by ``x`` (keys ``d_res``, ``d_orth``, ``d_rim``, ``d_grid``: one more trailing axis)."""
         pk = self.pk
         m = self.model_of(x)
-        rays, ok = m.rays(pk.u, pk.v)
-        out = {"m": m, "rays": rays, "ok": ok}
         C, N = pk.n_curves, len(pk.u)
-        if tangents:  # the rays' derivatives, of the points, the middle points' neighbours and the rim at once
-            mid = pk.mid
-            D = ray_tangents(self.model_of, x, (self.nm, self.nc, self.R),
-                             np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], self.rim_u]),
-                             np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, self.rim_v]))
+        if tangents:  # the rays and their derivatives, of the points, the middle points' neighbours and the
+            mid = pk.mid  # rim at once
+            D, every, ok_all = ray_tangents(self.model_of, x, (self.nm, self.nc, self.R),
+                                            np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], self.rim_u]),
+                                            np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, self.rim_v]),
+                                            with_rays=True)
             dR, dRu, dRv, dRim = D[:N], D[N:N + C], D[N + C:N + 2 * C], D[N + 2 * C:]
+            rays, ok = every[:N], ok_all[:N]
+            near = (every[N:N + C], every[N + C:N + 2 * C], every[N + 2 * C:])
+        else:
+            rays, ok = m.rays(pk.u, pk.v)
+            near = None
+        out = {"m": m, "rays": rays, "ok": ok}
         S = scatter(rays * np.sqrt(self.w[pk.idx])[:, None], pk.idx, C)
         wS, VS = np.linalg.eigh(S)
         poles = VS[:, :, 0]
@@ -460,8 +465,11 @@ class _Problem:
             dpoles = dpoles * sign[:, None, None]
             dres = asin_dot_tangent(rays, poles[pk.idx], dR, dpoles[pk.idx])
         if self.residual == "pixel":
-            ru, _ = m.rays(pk.u[pk.mid] + SCALE_STEP_PX, pk.v[pk.mid])
-            rv, _ = m.rays(pk.u[pk.mid], pk.v[pk.mid] + SCALE_STEP_PX)
+            if near is not None:
+                ru, rv = near[:2]
+            else:
+                ru, _ = m.rays(pk.u[pk.mid] + SCALE_STEP_PX, pk.v[pk.mid])
+                rv, _ = m.rays(pk.u[pk.mid], pk.v[pk.mid] + SCALE_STEP_PX)
             if tangents:
                 scale, dscale = scale_across(rays[pk.mid], ru, rv, poles, SCALE_STEP_PX,
                                              (dR[pk.mid], dRu, dRv, dpoles))
@@ -476,7 +484,7 @@ class _Problem:
         if self.pairs and not self.hard:
             self._penalty_terms(out, poles, dpoles if tangents else None)
         if self.fov_deg is not None:
-            rr, _ = m.rays(self.rim_u, self.rim_v)
+            rr = near[2] if near is not None else m.rays(self.rim_u, self.rim_v)[0]
             out["rim"] = np.arctan2(np.hypot(rr[:, 0], rr[:, 1]), rr[:, 2]) - math.radians(self.fov_deg) / 2
             if tangents:
                 out["d_rim"] = theta_tangent(rr, dRim)
@@ -484,7 +492,8 @@ class _Problem:
             key = x[:self.nm + self.nc].tobytes()  # the lens alone, not on the structures' rotations
             if tangents:
                 g = board_terms(m, self.boards, self.residual == "pixel", self._poses,
-                                lambda q: ray_tangents(self.model_of, x, (self.nm, self.nc, self.R), q[:, 0], q[:, 1]))
+                                lambda q: ray_tangents(self.model_of, x, (self.nm, self.nc, self.R), q[:, 0], q[:, 1],
+                                                       with_rays=True))
                 self._grid_key, self._grid = key, [(r, inv) for r, inv, _ in g]
                 out["d_grid"] = [dr for _, _, dr in g]
             elif key != self._grid_key:

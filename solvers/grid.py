@@ -293,14 +293,27 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
 
 def corner_scale(rays_at, corners, step=SCALE_STEP_PX):
     """Radians per pixel at each corner: ``sqrt |dr/du x dr/dv|`` (forward differences) of the ray function
-    ``rays_at(pixels) -> (rays, ok)``; the median where undefined."""
-    r0, ok0 = rays_at(corners)
-    ru, oku = rays_at(corners + [step, 0.0])
-    rv, okv = rays_at(corners + [0.0, step])
+    ``rays_at(pixels) -> (rays, ok)``, called once on the corners and their neighbours (:func:`_steps`);
+    the median where undefined.  Returns ``(rays, ok, scale)`` of the corners."""
+    r, ok = rays_at(_steps(corners, step))
+    return _scale_of(r, ok, len(corners), step)[:3]
+
+
+def _steps(q, step=SCALE_STEP_PX):
+    """The corners ``q``, then each moved ``step`` px along x, then along y: ``(3 n, 2)``."""
+    q = np.asarray(q, float)
+    return np.vstack([q, q + [step, 0.0], q + [0.0, step]])
+
+
+def _scale_of(r, ok, n, step):
+    """:func:`corner_scale` of the rays ``r`` and mask ``ok`` of :func:`_steps`'s ``3 n`` pixels:
+    ``(rays, ok, scale, rays one step along x, along y)`` of the corners."""
+    r0, ru, rv = r[:n], r[n:2 * n], r[2 * n:]
+    ok0, oku, okv = ok[:n], ok[n:2 * n], ok[2 * n:]
     s = np.sqrt(np.linalg.norm(np.cross(ru - r0, rv - r0), axis=1)) / step
     good = ok0 & oku & okv & np.isfinite(s) & (s > 0)
     fill = float(np.median(s[good])) if np.any(good) else 1.0
-    return r0, ok0, np.where(good, s, fill)
+    return r0, ok0, np.where(good, s, fill), ru, rv
 
 
 def board_residuals(model, boards, pixel=True, poses=None):
@@ -314,46 +327,54 @@ def board_residuals(model, boards, pixel=True, poses=None):
 
 
 def board_terms(model, boards, pixel=True, poses=None, tangents=None):
-    """:func:`board_residuals` and, with ``tangents`` (pixels ``(M, 2)`` -> ``d ray / d x`` ``(M, 3, T)``),
-    each board's residual tangent ``(n, 2, T)`` with its pose eliminated (:func:`_eliminated_tangent`).
+    """:func:`board_residuals` and, with ``tangents`` (pixels ``(M, 2)`` -> ``(d ray / d x (M, 3, T), rays,
+    ok)``, :func:`solvers.jacobian.ray_tangents` with its rays), each board's residual tangent
+    ``(n, 2, T)`` with its pose eliminated (:func:`_eliminated_tangent`).  Each board's corners and their
+    neighbours are unprojected once.
 
     Returns a list of ``(residual, invalid count, tangent or None)``.
     """
-    T = None if tangents is None else tangents(np.zeros((0, 2))).shape[2]
     out = []
     for k, b in enumerate(boards):
-        r0, ok, s = corner_scale(lambda q: model.unproject(q), b.corners)
+        n = len(b.corners)
+        if tangents is None:
+            r, rok = model.unproject(_steps(b.corners))
+            D = None
+        else:
+            D, r, rok = tangents(_steps(b.corners))
+            th = np.arctan2(np.hypot(r[:, 0], r[:, 1]), r[:, 2])  # the field-of-view test of unproject
+            rok = rok & (th <= model.theta_max * (1 + 1e-12))
+            r = np.where(rok[:, None], r, np.nan)
+        r0, ok, s, ru, rv = _scale_of(r, rok, n, SCALE_STEP_PX)
         if not pixel:
             s = np.ones_like(s)
-        res = np.zeros((len(b.corners), 2))
-        dres = None if T is None else np.zeros((len(b.corners), 2, T))
+        res = np.zeros((n, 2))
+        dres = None if D is None else np.zeros((n, 2, D.shape[2]))
         if np.count_nonzero(ok) >= 6:
             Rb, tb, res_ok = fit_pose(r0[ok], b.ij[ok], s[ok], start=None if poses is None else poses.get(k))
             res[ok] = res_ok
             if poses is not None:
                 poses[k] = (Rb, tb)
-            if T is not None:
-                dres[ok] = _eliminated_tangent(model, b.corners[ok], b.ij[ok], r0[ok], s[ok], (Rb, tb), pixel,
-                                               tangents)
+            if D is not None:
+                dres[ok] = _eliminated_tangent(b.ij[ok], (r0[ok], ru[ok], rv[ok]), s[ok], (Rb, tb), pixel,
+                                               (D[:n][ok], D[n:2 * n][ok], D[2 * n:][ok]))
         out.append((res, int(np.count_nonzero(~ok)), dres))
     return out
 
 
-def _eliminated_tangent(model, q, ij, r, s, pose, pixel, tangents, step=SCALE_STEP_PX):
+def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
     """Tangent ``(n, 2, T)`` of one board's residuals, its pose eliminated (variable projection).
 
+    ``rays``: the corners' rays and those one ``step`` along x and y; ``tangents``: their derivatives.
     The residuals' tangent at the fitted pose, less its projection on the pose's own six directions
     (Kaufman's form of the variable-projection Jacobian): the gradient of the sum of squares it gives is
     exact (the pose is optimal), the second-order term of the pose's response is left out.
     """
-    n = len(q)
-    D = tangents(np.vstack([q, q + [step, 0.0], q + [0.0, step]]))
-    d0, du, dv = D[:n], D[n:2 * n], D[2 * n:]
-    T = D.shape[2]
+    r, ru, rv = rays
+    d0, du, dv = tangents
+    n, T = d0.shape[0], d0.shape[2]
     ds = np.zeros((n, T))
     if pixel:
-        ru, _ = model.unproject(q + [step, 0.0])
-        rv, _ = model.unproject(q + [0.0, step])
         a, c = ru - r, rv - r
         cr = np.cross(a, c)
         ncr = np.linalg.norm(cr, axis=1)

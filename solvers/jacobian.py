@@ -27,8 +27,9 @@ from core.lens.base import tangent_basis
 RAY_STEP = 1e-6
 
 
-def ray_tangents(model_of, x, layout, u, v):
-    """``d ray / d x`` ``(M, 3, len(x))`` of the pixels ``(u, v)``; ``layout = (nm, nc, R)``: the model's
+def ray_tangents(model_of, x, layout, u, v, with_rays=False):
+    """``d ray / d x`` ``(M, 3, len(x))`` of the pixels ``(u, v)`` (with ``with_rays``: ``(D, rays, ok)``, the
+    rays and their domain mask of :meth:`LensModel.rays` too, computed once); ``layout = (nm, nc, R)``: the model's
     ``nm`` vector entries (scaled by ``R``), then ``nc`` (0 or 2) of the centre (in units of ``R``), then
     entries the rays do not depend on (zero columns).
 
@@ -43,17 +44,19 @@ def ray_tangents(model_of, x, layout, u, v):
     m = model_of(x)
     D = np.zeros((len(u), 3, len(x)))
     bad = np.ones(len(u), bool)
+    d, ok = m.rays(u, v) if with_rays else (None, None)
     with np.errstate(all="ignore"):
         direct = m._ray_jacobian(u, v) if len(u) else None
+    if direct is None and len(u) and d is None:
+        d, ok = m.rays(u, v)
     if direct is not None:  # the unprojection is a closed formula: forward through it
         Jq, Jc = direct
         D[:, :, :nm] = Jq * m.vector_scales(R)
         if nc:
             D[:, :, nm:nm + 2] = Jc * R
         bad = ~np.all(np.isfinite(D), axis=(1, 2))
-    elif len(u) and _projects(m, u[:8], v[:8]):
+    elif len(u) and _projects(m, d[:8], u[:8], v[:8]):
         with np.errstate(all="ignore"):
-            d, _ = m.rays(u, v)
             try:
                 px, Jd, Jq = m._project_jacobian(d)
                 B = tangent_basis(d)
@@ -66,7 +69,7 @@ def ray_tangents(model_of, x, layout, u, v):
                 bad[:] = True
     if np.any(bad):
         D[bad] = _ray_differences(model_of, x, nm + nc, u[bad], v[bad])
-    return D
+    return (D, d, ok) if with_rays else D
 
 
 def _inv2(A):
@@ -76,10 +79,10 @@ def _inv2(A):
     return inv / np.where(det != 0, det, np.nan)[:, None, None]
 
 
-def _projects(m, u, v):
-    """Whether the model projects its own rays of ``(u, v)`` back onto them (to 1e-6 px)."""
+def _projects(m, d, u, v):
+    """Whether the model projects its own rays ``d`` of ``(u, v)`` back onto them (to 1e-6 px)."""
     with np.errstate(all="ignore"):
-        px, _ = m._project(m.rays(u, v)[0])
+        px, _ = m._project(d)
     return bool(np.all(np.hypot(px[:, 0] - u, px[:, 1] - v) < 1e-6))
 
 
