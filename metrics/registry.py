@@ -121,6 +121,9 @@ _ALL = [
            title="recovered field angle at the image circle (the pipeline's observability)"),
     Metric("rim_theta_sigma_deg", "rim θ σ °", "deg", "lower",
            title="standard error of the field angle at the image circle (the pipeline's observability)"),
+    Metric("stated_2sigma_px", "stated 2σ px", "px", None,
+           title="the pipeline's stated 2-sigma uncertainty of the lens (disc mean px): it covers the row "
+                 "when the mean px error is at most this"),
 ]
 
 #: every metric by record key, in registry order
@@ -134,10 +137,10 @@ TABLES = {
                    "flicker_oracle", "flicker_ratio"),
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
     "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-             "rim_theta_deg", "rim_theta_sigma_deg"),
+             "stated_2sigma_px", "rim_theta_deg", "rim_theta_sigma_deg"),
     # a render scored as a photo (the same columns as "real": the reference is the true lens)
     "realistic": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-                  "rim_theta_deg", "rim_theta_sigma_deg"),
+                  "stated_2sigma_px", "rim_theta_deg", "rim_theta_sigma_deg"),
 }
 
 #: the metrics the regression gate tracks per task kind (tolerances on each :class:`Metric`)

@@ -246,12 +246,14 @@ def summary_text(records, compare=None, compare_label=None) -> str:
     rrows = tables.real_rows(records, metrics)
     if rrows:
         short = _clip_status(rrows, 80)
-        parts.append(f"== {REAL_TITLE} ==\n" + tables.text(short, cols, heads))
+        parts.append(f"== {REAL_TITLE} ==\n" + tables.text(short, cols, heads)
+                     + "\n" + (tables.coverage_line(records, "real") or ""))
     metrics, cols, heads = realistic_table()
     zrows = tables.realistic_rows(records, metrics)
     if zrows:
         short = _clip_status(zrows, 40)
-        parts.append(f"== {REALISTIC_TITLE} ==\n" + tables.text(short, cols, heads))
+        parts.append(f"== {REALISTIC_TITLE} ==\n" + tables.text(short, cols, heads)
+                     + "\n" + (tables.coverage_line(records, "realistic") or ""))
     for t in vs_tables(records):
         parts.append(f"== {t['title']} ==\n" + tables.text(t["rows"], t["columns"], t["headers"]))
     fails = _failures(records)
@@ -308,11 +310,14 @@ def summary_tables(records) -> list[dict]:
             cells, cols = tables.pivot(rows, "method", "scale", ms)
             out.append({"title": f"Correction with the {src} lens: {what}", "rows": cells,
                         "columns": ["method", *cols], "headers": ["method", *map(_scale_label, cols)]})
-    metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px"]
+    metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
+               "stated_2sigma_px"]
     rrows = tables.real_rows(records, metrics)
     if rrows:
         rrows = _clip_status(rrows, 60)
-        out.append({"title": "The real photographs, against the published calibration", "rows": rrows,
+        c = tables.coverage(records, "real")
+        cov = f" (the stated 2σ covers {c['covered']} of {c['n']})" if c["n"] else ""
+        out.append({"title": f"The real photographs, against the published calibration{cov}", "rows": rrows,
                     "columns": ["camera", "photo", "solver", "status", *metrics],
                     "headers": ["camera", "photo", "solver", "status", *labels(metrics)]})
     out += vs_tables(records)[:1]
@@ -413,6 +418,8 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         doc.open_details(REAL_TITLE)
         doc.para(REAL_BLURB)
         doc.table(rrows, cols, rheads)
+        if tables.coverage_line(records, "real"):
+            doc.para(tables.coverage_line(records, "real"))
         doc.close_details()
     metrics, cols, zheads = realistic_table()
     zrows = tables.realistic_rows(records, metrics)
@@ -420,6 +427,8 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         doc.open_details(REALISTIC_TITLE)
         doc.para(REALISTIC_BLURB)
         doc.table(zrows, cols, zheads)
+        if tables.coverage_line(records, "realistic"):
+            doc.para(tables.coverage_line(records, "realistic"))
         vs = vs_tables(records)
         if vs:
             doc.heading(3, VS_TITLE)

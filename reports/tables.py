@@ -157,6 +157,59 @@ def realistic_rows(records, metrics=()):
     return _photo_rows(records, "realistic", REALISTIC_KEYS, metrics, (*REAL_EXTRA, "silent_failure"))
 
 
+#: the share of photo rows whose stated 2-sigma must cover the measured error (issue 23, item 5)
+COVERAGE_GOAL = 0.9
+
+
+def stated_2sigma(rec):
+    """The stated 2-sigma (disc mean px) of a ``real`` or ``realistic`` record (None without a lens)."""
+    v = rec.get("stated_2sigma_px")
+    if v is None:  # records written before the column: the pipeline's observability holds it
+        v = (rec.get("observability") or {}).get("uncertainty_px_2sigma")
+    return float(v) if _num(v) else None
+
+
+def coverage(records, kind):
+    """How often the stated 2-sigma covers the measured mean px error, over the ``kind`` records that gave
+    a lens with a stated uncertainty: ``{"covered", "n", "share", "missed": [(label, error, 2 sigma)],
+    "no_lens"}`` (``no_lens``: the records that ran without a lens or a stated uncertainty: an exit 2)."""
+    covered, n, missed, no_lens = 0, 0, [], 0
+    keys = ("camera", "photo", "solver") if kind == "real" else REALISTIC_KEYS
+    for r in records:
+        if r.get("kind") != kind or r.get("status") != "ok" or r.get("outcome") in (None, "skipped"):
+            continue
+        err, s2 = r.get("mean_pub_px"), stated_2sigma(r)
+        if not _num(err) or s2 is None:
+            no_lens += 1
+            continue
+        n += 1
+        if float(err) <= s2:
+            covered += 1
+        else:
+            missed.append((" ".join(str(r.get(k)) for k in keys if r.get(k) is not None), float(err), s2))
+    return {"covered": covered, "n": n, "share": covered / n if n else None, "missed": missed, "no_lens": no_lens}
+
+
+def coverage_line(records, kind):
+    """One sentence of :func:`coverage` for the report (None without such records)."""
+    c = coverage(records, kind)
+    if not c["n"] and not c["no_lens"]:
+        return None
+    what = "real photos" if kind == "real" else "renders scored as photos"
+    if not c["n"]:
+        return f"Coverage: no {what} with a stated uncertainty ({c['no_lens']} without a lens)."
+    goal = "meets" if c["share"] >= COVERAGE_GOAL else "below"
+    txt = (f"Coverage: the stated 2σ covers the mean px error on {c['covered']} of {c['n']} {what} "
+           f"({100 * c['share']:.0f} %; {goal} the goal of {100 * COVERAGE_GOAL:.0f} %)")
+    if c["missed"]:
+        txt += "; not covered: " + ", ".join(f"{lab} ({e:.3g} px > {s:.3g})" for lab, e, s in c["missed"][:8])
+        if len(c["missed"]) > 8:
+            txt += f" and {len(c['missed']) - 8} more"
+    if c["no_lens"]:
+        txt += f"; {c['no_lens']} without a lens (not counted)"
+    return txt + "."
+
+
 #: the row of :func:`renders_vs_real` holding the real photographs
 REAL_ROW = "real photos"
 

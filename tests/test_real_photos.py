@@ -291,7 +291,8 @@ def _records():
     ok = {"kind": "real", "status": "ok", "hash": "a", "camera": "urban", "photo": "imgBack1",
           "solver": "paper+manhattan", "outcome": "ok", "exit_status": 0, "reason": None,
           "circle_centre_err_px": 1.3149, "mean_pub_arcmin": 315.08, "p95_pub_arcmin": 550.83,
-          "mean_pub_px": 20.632, "p95_pub_px": 35.506, "rim_theta_deg": 82.5, "rim_theta_sigma_deg": 0.75,
+          "mean_pub_px": 20.632, "p95_pub_px": 35.506, "stated_2sigma_px": 4.3, "rim_theta_deg": 82.5,
+          "rim_theta_sigma_deg": 0.75,
           "chosen_solver": "paper+manhattan", "n_curves": 45, "n_families": 4, "residual_rms_arcmin": 10.656}
     err = {"kind": "real", "status": "ok", "hash": "b", "camera": "ladybug", "photo": "Ladybug1",
            "solver": "paper+manhattan", "outcome": "error", "exit_status": 2,
@@ -309,9 +310,12 @@ def test_the_report_shows_the_real_photographs_table(tmp_path):
         md = fh.read()
     assert "## Real photographs" in md
     table = md.split("## Real photographs")[1]
-    row = ("| urban | imgBack1 | paper+manhattan | ok | 1.31 | 315 | 551 | 20.6 | 35.5 | 82.5 | 0.75 | paper+manhattan "
-           "| 45 | 4 | 10.7 |")
+    row = ("| urban | imgBack1 | paper+manhattan | ok | 1.31 | 315 | 551 | 20.6 | 35.5 | 4.3 | 82.5 | 0.75 | "
+           "paper+manhattan | 45 | 4 | 10.7 |")
     assert row in table
+    # the error (20.6 px) beyond the stated 2 sigma (4.3 px), the error row not counted
+    assert ("Coverage: the stated 2σ covers the mean px error on 0 of 1 real photos (0 %; below the goal of "
+            "90 %); not covered: urban imgBack1 paper+manhattan (20.6 px > 4.3); 1 without a lens") in table
     assert "| ladybug | Ladybug1 | paper+manhattan | error (exit 2): no image circle found \\| pass --circle |" in table
     assert "| skipped: absent: x.jpg |" in table and "| task failed: RuntimeError: boom |" in table
     assert "mean px vs published" in table and "rim θ σ °" in table

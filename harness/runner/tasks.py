@@ -546,6 +546,7 @@ def photo_record(images, solver, published, max_field_deg, base):
             "chosen_solver": cal.diagnostics.get("chosen_solver", solver),
             "converged": cal.diagnostics.get("converged"),
             "rim_theta_deg": obs.get("rim_theta_deg"), "rim_theta_sigma_deg": obs.get("rim_theta_sigma_deg"),
+            "stated_2sigma_px": obs.get("uncertainty_px_2sigma"),
             "observability": obs, "timings": dict(cal.timings), "calibrate_s": secs,
             "published_principal_point": list(published.principal_point),
             **score, "recovered_lens": cal.lens.to_dict()}
