@@ -751,6 +751,10 @@ MULTISTART_FOVS_DEG = (150.0, 220.0)
 #: function evaluations of the multi-start's probe: a start whose objective is not below the best
 #: one's after them is abandoned (the fits from the nominal start converge in about 15-40)
 MULTISTART_PROBE_NFEV = 8
+#: evaluations of each structure round's fit: the pairs are judged again where it got to (a structure the
+#: data reject shows long before the optimum); the chosen structures' fit is then finished
+ROUND_NFEV = 15
+
 #: another start replaces the nominal one only when its objective is lower by this fraction
 #: (equal minima reached from several starts differ by rounding only)
 MULTISTART_GAIN = 1e-6
@@ -1037,8 +1041,10 @@ def _structure_rounds(f, x, log):
             tabu |= {p for p, k in log["drops"].items() if k >= 2}
         chosen = enforced
         prob.set_structures(x, structures, sorted(enforced), labels)
-        sol = f.solve(x)
+        sol = f.solve(x, ROUND_NFEV)
         x = sol.x[:prob.nm + prob.nc]
+    if sol.status <= 0:  # the round's budget ran out: the chosen structures' fit finished
+        sol = f.solve(x, q=sol.x[prob.nm + prob.nc:])
     return sol
 
 
