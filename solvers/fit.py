@@ -1010,16 +1010,17 @@ def _merge_coinciding(f, v, labels, rnd, log):
 def _structure_rounds(f, x, log):
     """Choose the orthogonal pairs at the current lens, fit, recheck at the fitted lens, until stable.
 
-    A pair dropped twice is not tried again (no cycles); merged families start the choice again.
+    A pair dropped twice is not tried again (no cycles); merged families start the choice again, except in
+    the last round.
     """
     prob, o, names = f.prob, f.o, f.names
     chosen, sol, tabu = None, None, set()
     for rnd in range(o.max_structure_rounds + 1):
         labels = family_labels(prob.fam)
         v, sig, _ = prob.free_analysis(x, labels)
-        if sol is not None and _merge_coinciding(f, v, labels, rnd, log):
-            chosen = None  # the families changed: choose again
-            continue
+        if sol is not None and rnd < o.max_structure_rounds and _merge_coinciding(f, v, labels, rnd, log):
+            chosen = None  # the families changed: choose again (never in the last round, which must choose
+            continue       # the structures of the families as they are)
         idx_pairs, table = orthogonal_pairs(v, sig, f.fam_group[labels], o.orth_tol_deg, o.orth_cap_deg,
                                             o.start_tol_deg if sol is None else None)
         pairs = {(labels[a], labels[b]) for a, b in idx_pairs} - tabu

@@ -68,3 +68,26 @@ def test_the_valley_end_by_brent_is_the_bisection_end():
     assert abs(got - root) <= 0.1 * 2.0 ** -12 and abs(got - lo) <= 0.1 * 2.0 ** -11
     got = _crossing(lambda t: f(-t), 0.0, -0.1)  # towards smaller a
     assert abs(got + root) <= 0.1 * 2.0 ** -12
+
+
+def test_the_last_structure_round_chooses_for_the_families_as_they_are(monkeypatch):
+    """A merge in the last round left the structures of families that no longer exist (all eleven urban
+    photos as one group: KeyError in the diagnostics); the last round now always chooses and fits."""
+    from solvers import fit as F
+    seen = []
+    orig = F._merge_coinciding
+
+    def merge(f, v, labels, rnd, log):
+        seen.append(rnd)
+        return orig(f, v, labels, rnd, log)
+
+    monkeypatch.setattr(F, "_merge_coinciding", merge)
+    m = lens.preset("equisolid", (384, 384), 185.0)
+    cs = from_truth(synthetic_room(m), sigma_px=0.1, seed=0)
+    for rounds in (1, 2):
+        seen.clear()
+        res = F.fit_curves(cs, "equisolid", manhattan=True, max_structure_rounds=rounds, max_points_per_curve=40)
+        assert all(r < rounds for r in seen) and (rounds == 1 or seen)  # checked before, never in the last
+        labels = {tuple(p) for c in res.diagnostics["constraints"] for p in c["pair"]}
+        fams = {tuple(f) for st in res.diagnostics["structures"] for f in [st["hub"], *st["partners"]]}
+        assert labels and labels <= fams
