@@ -3,16 +3,20 @@
 A 1024^2 equisolid fisheye image, a 1024^2 perspective view (90 deg, the
 scale that gives 1024 px); ``python -m harness view`` serves it and headless
 Chromium (Debian's, driven by Playwright) drags across the corrected pane
-for ``SECONDS`` per method.  Every drag step turns the view, so every update
-builds a new map.  Printed per method: painted updates per second from the
-first drag step to the paint of the last view asked for, the ratio to bilinear, the time from the pointer event to the
-frame that shows it (median, 90th percentile), the server's time per update
-(map, correction, packing), the message's time from the server's send to the
-page (both clocks are this machine's), the page's (unpacking and putImageData), the
-same server's rate to a Python WebSocket client (no browser),
-and, side by side, the same update (``build_map`` + ``correct`` for a new
-yaw) in this process without server or browser, whose rate bounds the
-page's.  The target: bilinear >= 20 updates/s.
+for ``SECONDS`` per method, twice: as the page does by default (drafts
+while the view moves: the draft map and JPEG) and with drafts off (every
+frame exact: the exact map, raw RGB).  Every drag step turns the view, so
+every update needs a new map.  Printed per method and mode: painted
+updates per second from the first drag step to the paint of the last view
+asked for, the ratio to bilinear with drafts, the time from the pointer
+event to the frame that shows it (median, 90th percentile), the server's
+time per update, the message's time from the server's send to the page
+(both clocks are this machine's), the page's (all of it, and decoding and
+drawing the panes), the wait from drawing to the paint, the page's
+requests per second, the same server's rate to a Python WebSocket client
+(no browser), the same answer (``Viewer.render`` and packing) in this
+process without socket or browser, and a draft's PSNR against the exact
+frame.  The target: bilinear >= 20 updates/s.
 
     python benchmarks/bench_viewer.py [--seconds 4] [--methods bilinear,nearest]
 """
@@ -35,7 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from core import lens as L  # noqa: E402
-from correction import METHODS, build_map, correct, view_at_scale  # noqa: E402
+from correction import METHODS, correct, view_at_scale  # noqa: E402
+from harness.viewer import server, session  # noqa: E402
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -77,18 +82,28 @@ def scale_for_width(lens, width, fov=90.0):
     return s
 
 
-def in_process(img, lens, scale, method, seconds):
-    """Updates per second of build_map + correct for a new yaw each time (no server, no browser)."""
+def in_process(viewer, scale, method, seconds, draft):
+    """Updates per second of the server's own answer (``Viewer.render`` and packing) for a new yaw each time,
+    in this process (no socket, no browser)."""
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds or n < 2:
-        v = view_at_scale(lens, "perspective", scale, fov_deg=90.0, yaw=40.0 + 0.0137 * n)
-        build_map(lens, v)
-        correct(img, lens, v, method)
+        req = {"scale": scale, "fov": 90.0, "yaw": 40.0 + 0.0137 * n, "method": method, "draft": draft}
+        server.pack(*viewer.render(req, 0)[:2])
         n += 1
     return n / (time.perf_counter() - t0)
 
 
-def client_rate(url, scale, method, seconds):
+def draft_psnr(viewer, scale, method):
+    """PSNR (dB) of a draft frame (draft map, JPEG) against the exact frame of the same view."""
+    req = {"scale": scale, "fov": 90.0, "yaw": 33.0, "pitch": -7.0, "method": method, "draft": True}
+    head, bufs, _ = viewer.render(req, 0)
+    shown = cv2.cvtColor(cv2.imdecode(bufs[head["panes"][0]["buf"]], cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    view = session.view_of(viewer.lens, req)[0]
+    exact = session.to_wire(correct(viewer.source.frame(0), viewer.lens, view, method)[0])
+    return float(cv2.PSNR(shown, exact))
+
+
+def client_rate(url, scale, method, seconds, draft):
     """Updates per second of the same server driven by a Python WebSocket client (no browser): each view
     turned, its frame received, acked."""
     from websockets.sync.client import connect
@@ -99,7 +114,7 @@ def client_rate(url, scale, method, seconds):
         n, t0 = 0, time.perf_counter()
         while time.perf_counter() - t0 < seconds or n < 2:
             ws.send(json.dumps({"type": "view", "scale": scale, "fov": 90.0, "yaw": -30.0 + 0.0137 * n,
-                                "method": method, "seq": n, "measures": False}))
+                                "method": method, "seq": n, "measures": False, "draft": draft}))
             while not isinstance(ws.recv(), bytes):
                 pass
             ws.send(json.dumps({"type": "ack"}))
@@ -107,8 +122,9 @@ def client_rate(url, scale, method, seconds):
         return n / (time.perf_counter() - t0)
 
 
-def browser_rate(page, method, seconds):
-    page.evaluate(f"window.viewerState.method = {method!r}; window.viewerSend();")
+def browser_rate(page, method, seconds, draft):
+    page.evaluate(f"window.viewerState.drafts = {str(draft).lower()}; window.viewerState.method = {method!r}; "
+                  "window.viewerSend();")
     page.wait_for_function(f"window.viewerStats.lastHead && window.viewerStats.lastHead.panes[0].method === "
                            f"{method!r} && document.body.dataset.painted === String(window.viewerState.seq)",
                            timeout=120000)
@@ -128,12 +144,16 @@ def browser_rate(page, method, seconds):
     fr = page.evaluate(f"window.viewerStats.frames.slice({start})")
     srv = [f["ms"]["total"] for f in fr]
     pms = [f["page_ms"] for f in fr]
+    panes = [f["panes_ms"] for f in fr]
+    pw = [f["paint_wait"] for f in fr]
     transit = [f["transit"] for f in fr]
     page.wait_for_timeout(300)
     return {"rate": painted / dt, "lat_med": float(np.median(lat)) if lat.size else float("nan"),
             "lat_p90": float(np.percentile(lat, 90)) if lat.size else float("nan"),
             "server_ms": float(np.median(srv)) if srv else float("nan"),
-            "page_ms": float(np.median(pms)) if pms else float("nan"), "n": painted, "sends": sends,
+            "page_ms": float(np.median(pms)) if pms else float("nan"),
+            "panes_ms": float(np.median(panes)) if panes else float("nan"),
+            "paint_ms": float(np.median(pw)) if pw else float("nan"), "n": painted, "sends": sends,
             "transit_ms": float(np.median(transit)) if transit else float("nan")}
 
 
@@ -164,26 +184,30 @@ def main():
             page.goto(url)
             page.wait_for_function("window.viewerStats && window.viewerStats.painted > 0", timeout=60000)
             page.evaluate(f"window.viewerState.scale = {scale!r}; window.viewerSend();")
+            viewer = server.Viewer(lens, session.Source(str(d / "fish.png"), lens))
             for m in methods:
-                r = browser_rate(page, m, a.seconds)
-                r["client"] = client_rate(url, scale, m, min(a.seconds, 2.0))
-                r["inproc"] = in_process(img, lens, scale, m, min(a.seconds, 2.0))
-                rows.append((m, r))
-                print(f"  {m:16s} {r['rate']:6.1f} updates/s", flush=True)
+                for draft in (True, False):
+                    r = browser_rate(page, m, a.seconds, draft)
+                    r["client"] = client_rate(url, scale, m, min(a.seconds, 2.0), draft)
+                    r["inproc"] = in_process(viewer, scale, m, min(a.seconds, 2.0), draft)
+                    r["jpeg_psnr"] = draft_psnr(viewer, scale, m) if draft else float("inf")
+                    rows.append((m, "drafts" if draft else "exact", r))
+                    print(f"  {m:16s} {rows[-1][1]:6s} {r['rate']:6.1f} updates/s", flush=True)
             head = page.evaluate("window.viewerStats.lastHead")
             assert head["view"]["width"] == SIZE, head["view"]
             ctx.close()
     finally:
         srv.terminate()
-    base = dict(rows).get("bilinear", {}).get("rate")
-    print(f"\n{'method':16s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
-          f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'events/s':>8s} {'py-client/s':>11s} "
-          f"{'in-process/s':>12s} {'page/in-proc':>12s}")
-    for m, r in rows:
+    base = {(m, k): r["rate"] for m, k, r in rows}.get(("bilinear", "drafts"))
+    print(f"\n{'method':16s} {'frames':6s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
+          f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'panes ms':>8s} {'to paint':>8s} {'events/s':>8s} "
+          f"{'py-client/s':>11s} {'in-process/s':>12s} {'page/in-proc':>12s} {'draft dB':>8s}")
+    for m, k, r in rows:
         rel = r["rate"] / base if base else float("nan")
-        print(f"{m:16s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
-              f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['sends'] / a.seconds:8.0f} "
-              f"{r['client']:11.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f}")
+        print(f"{m:16s} {k:6s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
+              f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['panes_ms']:8.1f} "
+              f"{r['paint_ms']:8.1f} {r['sends'] / a.seconds:8.0f} "
+              f"{r['client']:11.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f} {r['jpeg_psnr']:8.1f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 

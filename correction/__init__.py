@@ -36,6 +36,7 @@ from correction.maps import (
            build_map,
            centre_magnification,
            clear_cache,
+           draft_map,
            exact_map,
            jacobian_at,
            magnification,
@@ -60,7 +61,7 @@ from correction.methods import (
 )
 from correction.oracle import oracle_correct, oracle_factor
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "map_jacobian", "jacobian_at", "magnification_from_jacobian",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "draft_map", "map_jacobian", "jacobian_at", "magnification_from_jacobian",
            "magnification", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache",
            "METHODS", "ANTIALIASED", "correct", "apply_map", "prepare_image", "fixed_maps", "footprint",

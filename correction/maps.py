@@ -25,6 +25,7 @@ from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from core.errors import UsageError
@@ -348,6 +349,49 @@ def build_map(lens, view: View) -> Map:
     return m
 
 
+#: grid step (output px) of :func:`draft_map`'s exact samples (a power of two: see there)
+DRAFT_STEP = 4
+
+
+def draft_map(lens, view: View, step: int = DRAFT_STEP) -> Map:
+    """An approximate map for a view that is moving (the viewer's drag): the map on a grid, bilinear between.
+
+    :func:`build_map`'s positions (:func:`_grid_positions`) on output pixels
+    ``u, v = 0, step, 2 step, ...`` (one sample at or past the last pixel), then
+    ``cv2.warpAffine`` at ``u / step, v / step``; with ``step`` a power of
+    two up to 32 those fractions are exact in OpenCV's 1/32 interpolation
+    table.  A cell with some corners the lens does not see has its pixels
+    computed exactly (one with none seen is unseen), so the rim and the
+    frame's edge are drawn as :func:`build_map` draws them.  About 1/step^2 of the projections and
+    not cached: the view it was made for is usually gone by the next frame.
+    The error is the map's curvature over a cell (``tests/test_maps_fast``).
+    """
+    if step not in (1, 2, 4, 8, 16, 32):
+        raise ValueError(f"step must be a power of two up to 32, got {step}")
+    w, h = view.size
+    gw, gh = -(-(w - 1) // step) + 1, -(-(h - 1) // step) + 1
+    gx, gy, gok = _grid_positions(lens, view, np.arange(gw) * step, np.arange(gh) * step)
+    A = np.array([[1.0 / step, 0, 0], [0, 1.0 / step, 0]])
+
+    def warp(g):
+        return cv2.warpAffine(np.where(gok, g, np.float32(0)).astype(np.float32), A, (w, h),
+                              flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+    map_x, map_y = warp(gx), warp(gy)
+    valid = np.ones((h, w), bool)
+    if not gok.all():   # cells with no seen corner are unseen, those with some are computed exactly
+        seen = gok[:-1, :-1].astype(np.int8) + gok[1:, :-1] + gok[:-1, 1:] + gok[1:, 1:]
+        seen = np.pad(seen, ((0, 1), (0, 1)), mode="edge")      # the last grid line: the cell before it
+        seen = np.repeat(np.repeat(seen, step, 0), step, 1)[:h, :w]
+        valid = seen == 4
+        near = np.flatnonzero((seen > 0) & ~valid)
+        ex, ey, eok = source_positions(lens, view, (near % w).astype(np.float64), (near // w).astype(np.float64))
+        map_x.ravel()[near], map_y.ravel()[near], valid.ravel()[near] = ex, ey, eok
+        bad = np.float32(INVALID)
+        map_x[~valid] = bad
+        map_y[~valid] = bad
+    return Map(map_x, map_y, valid, tuple(lens.image_size), "draft:" + cache_key(lens, view))
+
+
 def _rotated(view: View, x, y, z):
     """Camera-frame components of view-frame rays (float32 where the inputs are)."""
     R = view.R
@@ -358,24 +402,33 @@ def _rotated(view: View, x, y, z):
 
 
 def _map_rows(lens, view: View, r0, r1, map_x, map_y, valid):
-    """Rows ``r0:r1`` of a map, in float32, written into ``map_x, map_y, valid``.
+    """Rows ``r0:r1`` of a map, in float32, written into ``map_x, map_y, valid`` (:func:`_grid_positions`)."""
+    mx, my, ok = _grid_positions(lens, view, np.arange(view.size[0]), np.arange(r0, r1))
+    bad = np.float32(INVALID)
+    map_x[r0:r1] = np.where(ok, mx, bad)
+    map_y[r0:r1] = np.where(ok, my, bad)
+    valid[r0:r1] = ok
+
+
+def _grid_positions(lens, view: View, us, vs):
+    """Source positions of the output coordinates ``us`` (columns) x ``vs`` (rows), in float32.
 
     Rays from ``view.local_rays_xp`` on float32 coordinates broadcast as a
     row ``(1, w)`` and a column ``(n, 1)`` (so a separable view evaluates its
     trigonometry per row and per column only), turned to the camera frame,
     then ``lens._project`` on all of them at once (its rays arrive as
-    contiguous columns).  Field of view: ``z >= cos(fov / 2)``.  Pixels
+    contiguous columns).  Field of view: ``z >= cos(fov / 2)``.  Points
     within :data:`_BAND_Z` of that limit or :data:`_BAND_PX` of the image
     rectangle are computed again by :func:`source_positions` (float64), so
-    ``valid`` is the float64 decision (a pixel whose float32 position is not
-    finite is invalid; the lens's own domain test, where it is not the FOV,
-    is the float32 one).
+    ``ok`` is the float64 decision (a point whose float32 position is not
+    finite is not ok; the lens's own domain test, where it is not the FOV,
+    is the float32 one).  Returns ``(x, y, ok)`` of shape ``(n, w)``.
     """
-    w = view.size[0]
-    n = r1 - r0
+    us, vs = np.asarray(us), np.asarray(vs)
+    w, n = us.size, vs.size
     sw, sh = lens.image_size
-    u = np.arange(w, dtype=np.float32)[None, :]
-    v = np.arange(r0, r1, dtype=np.float32)[:, None]
+    u = us.astype(np.float32)[None, :]
+    v = vs.astype(np.float32)[:, None]
     with np.errstate(all="ignore"):
         x, y, z = _rotated(view, *view.local_rays_xp(NumpyOps, u, v))
         d = np.empty((3, n, w), np.float32)
@@ -404,12 +457,9 @@ def _map_rows(lens, view: View, r0, r1, map_x, map_y, valid):
         band |= np.abs(ty - np.float32(sh / 2)) <= _BAND_PX
     idx = np.flatnonzero(band)
     if idx.size:
-        ex, ey, eok = source_positions(lens, view, (idx % w).astype(np.float64), (r0 + idx // w).astype(np.float64))
+        ex, ey, eok = source_positions(lens, view, us[idx % w].astype(np.float64), vs[idx // w].astype(np.float64))
         mx[idx], my[idx], ok[idx] = ex, ey, eok
-    bad = np.float32(INVALID)
-    map_x[r0:r1] = np.where(ok, mx, bad).reshape(n, w)
-    map_y[r0:r1] = np.where(ok, my, bad).reshape(n, w)
-    valid[r0:r1] = ok.reshape(n, w)
+    return mx.reshape(n, w), my.reshape(n, w), ok.reshape(n, w)
 
 
 def magnification(lens, view: View) -> np.ndarray:
@@ -550,6 +600,6 @@ def view_at_scale(lens, kind: str, scale: float, aspect: float | None = None, **
     return make_view(kind, w, h, **view_kwargs)
 
 
-__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "exact_map", "is_cached", "set_threads", "check_memory", "map_jacobian", "magnification_from_jacobian",
+__all__ = ["Map", "INVALID", "VIEW_KINDS", "build_map", "draft_map", "exact_map", "is_cached", "set_threads", "check_memory", "map_jacobian", "magnification_from_jacobian",
            "magnification", "jacobian_at", "centre_magnification",
            "view_at_scale", "make_view", "natural_aspect", "source_positions", "clear_cache", "cache_key"]

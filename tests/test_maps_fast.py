@@ -62,6 +62,37 @@ def test_fast_map_accuracy_on_a_large_image(name):
     assert err > 1e-5           # it is float32 arithmetic (not a float64 map rounded: that is 1.2e-4 here)
 
 
+def _second_difference_max(a, ok, axis):
+    """max |a[i-1] - 2 a[i] + a[i+1]| along ``axis`` where the three pixels are valid."""
+    a = np.moveaxis(a.astype(np.float64), axis, 0)
+    ok = np.moveaxis(ok, axis, 0)
+    d2 = np.abs(a[:-2] - 2 * a[1:-1] + a[2:])
+    both = ok[:-2] & ok[1:-1] & ok[2:]
+    return float(d2[both].max()) if both.any() else 0.0
+
+
+@pytest.mark.parametrize("name", list(L.MODELS))
+def test_draft_map_within_the_bilinear_bound(name):
+    """Every model x view kind: the draft map sees what the map sees, pixel for pixel, and its entries are
+    within the bilinear interpolation bound of their cell, ``step^2 / 8 (max |f_uu| + max |f_vv|)`` with the
+    second derivatives the map's own second differences (2 % more: a difference averages over two pixels;
+    plus twice the map's float32 accuracy).  Measured: 0.49-0.997 of the bound, 0.13 px at most."""
+    m = _lens(name)
+    step = M.DRAFT_STEP
+    for kind in KINDS:
+        v = _view(kind)
+        M.clear_cache()
+        mp, dm = M.build_map(m, v), M.draft_map(m, v)
+        assert np.array_equal(dm.valid, mp.valid), (kind, int((dm.valid != mp.valid).sum()))
+        ok = mp.valid
+        assert np.all(dm.map_x[~ok] == M.INVALID) and not dm.key == mp.key
+        for a, b in ((mp.map_x, dm.map_x), (mp.map_y, dm.map_y)):
+            bound = 1.02 * step ** 2 / 8 * (_second_difference_max(a, ok, 0) + _second_difference_max(a, ok, 1))
+            err = float(np.abs(a - b)[ok].max())
+            assert err <= bound + 2 * M.MAP_ACCURACY * 512, (kind, err, bound)
+            assert err > 0                  # interpolated, not computed exactly everywhere
+
+
 def test_rim_pixels_decided_as_in_float64():
     """A view whose pixels straddle the FOV limit at many rows: the mask is the float64 mask exactly."""
     m = _lens("equidistant", (256, 256))

@@ -3,8 +3,9 @@
 The browser tests drive Debian's Chromium (``/usr/bin/chromium``, installed
 by ``make setup``) through Playwright for Python, against the server started
 as a user would start it.  They check that the painted frame is what
-``harness correct`` writes for the same view (PSNR >= 40 dB; in fact equal,
-the frames travel as raw RGB) and that the measures shown are those
+``harness correct`` writes for the same view (PSNR >= 40 dB; in fact equal:
+a still view's frame travels as raw RGB, the drafts while it moves as JPEG)
+and that the measures shown are those
 ``harness view --measure`` prints.  Small images (160^2), few page loads.
 """
 from __future__ import annotations
@@ -24,7 +25,7 @@ import pytest
 
 from core import lens as L
 from core.errors import UsageError
-from correction import centre_magnification, source_positions, view_at_scale
+from correction import centre_magnification, clear_cache, correct, source_positions, view_at_scale
 from correction.synthetic import ProceduralScene, render_fisheye, smooth_texture
 from harness.runner.sweep import pan_views
 from harness.viewer import session as S
@@ -174,6 +175,37 @@ def test_cli_measure_matches_the_sweeps_measures(scene):
     assert abs(out["bilinear"]["measures"]["scale_centre"] - 4.0) < 0.05
 
 
+def test_draft_frames_are_the_draft_map_in_jpeg(scene):
+    """A request made while the view moves is answered through ``correction.draft_map`` with JPEG panes (every
+    method, A/B too): the decoded pane within 28 dB of the draft map's frame on this scene, whose three channels
+    are three unrelated patterns, JPEG's worst case (measured 29.8-35 dB at quality 90; the viewer benchmark's
+    blurred noise 43 dB); the same request without ``draft``, or with drafts off, is exact byte for byte."""
+    from correction import apply_map, draft_map, prepare_image
+    from harness.viewer import server as V
+
+    d, lens, img = scene
+    src = S.Source(str(d / "fish.png"), lens)
+    v = V.Viewer(lens, src)
+    for meth in S.METHODS:
+        req = {"scale": 2.0, "fov": 40.0, "yaw": 20.0, "pitch": -10.0, "method": meth, "ab": True,
+               "methodB": "nearest", "draft": True}
+        clear_cache()
+        head, bufs, _ = v.render(req, None)
+        assert head["draft"] and head["draft_map"] and not head["map_built"]
+        view = S.view_of(lens, req)[0]
+        dm = draft_map(lens, view)
+        for pane, m in zip(head["panes"], (meth, "nearest")):
+            coarse = S.to_wire(apply_map(prepare_image(img, lens), dm, m, 0, lens=lens, view=view))
+            assert pane["fmt"] == "jpeg" and bufs[pane["buf"]].nbytes < coarse.nbytes / 2
+            shown = cv2.cvtColor(cv2.imdecode(bufs[pane["buf"]], cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+            assert psnr(shown / 255.0, coarse / 255.0) >= 28.0, m
+        head, bufs, _ = v.render(dict(req, draft=False), 0)
+        assert not head["draft"] and all("fmt" not in p for p in head["panes"]) and len(bufs) == 2
+        assert np.array_equal(bufs[head["panes"][0]["buf"]], S.to_wire(correct(img, lens, view, meth)[0]))
+    head, bufs, _ = V.Viewer(lens, src, draft_quality=0).render({"draft": True, "fov": 60.0}, None)
+    assert not head["draft"] and bufs[0].ndim == 3
+
+
 # -- the browser ----------------------------------------------------------------------------------------
 def _browser_or_skip():
     missing = []
@@ -223,9 +255,9 @@ def browser(tmp_path_factory):
 
 
 def _wait_frame(page, cond="true", timeout=30000):
-    """Wait until a frame painted after now satisfies ``cond`` (JS on ``h``, its header)."""
+    """Wait until an exact frame (not a draft) painted after now satisfies ``cond`` (JS on ``h``, its header)."""
     page.wait_for_function(f"(() => {{ const h = window.viewerStats.lastHead; "
-                           f"return h && document.body.dataset.painted === String(h.seq) && "
+                           f"return h && document.body.dataset.painted === String(h.seq) && !h.draft && "
                            f"h.seq === window.viewerState.seq && ({cond}); }})()", timeout=timeout)
     return page.evaluate("window.viewerStats.lastHead")
 
@@ -264,6 +296,9 @@ def test_page_drag_scale_method_equal_the_cli(scene, browser, tmp_path):
         page.locator("#method").select_option("nearest")
         h = _wait_frame(page, "h.panes[0].method === 'nearest'")
         v = h["view"]
+        # the drag's frames came as drafts, and the view, once still, exact
+        assert page.evaluate("window.viewerStats.frames.some(f => f.draft)")
+        assert page.evaluate("document.body.dataset.exact") == "1"
         assert v["scale"] == 0.5 and v["yaw"] > 5 and v["pitch"] < -2, v     # dragged left and up: turned right, down
         assert h["footprint"] and len(h["footprint"][0]) > 8
         painted = _canvas(page, "outA")
@@ -446,9 +481,12 @@ def test_video_plays_with_one_map(scene, browser, tmp_path):
         page.locator("#scrub").fill("7")
         page.wait_for_function("!document.getElementById('error').hidden", timeout=30000)
         assert "frame 7 of the 8 the file lists cannot be decoded" in page.inner_text("#error")
+        n = page.evaluate("window.viewerStats.frames.length")
         page.locator("#scrub").fill("1")
         h = _wait_frame(page, "h.frame === 1")
-        assert h["source"]["w"] == SIZE and not h["map_built"] and page.locator("#error").is_hidden()
+        # the new frame's fisheye image came with its first answer (a draft: scrubbing moves the picture)
+        assert page.evaluate(f"window.viewerStats.frames.slice({n}).some(f => f.frame === 1 && f.source)")
+        assert not h["map_built"] and page.locator("#error").is_hidden()
     finally:
         page.close()
         srv.close()

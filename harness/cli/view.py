@@ -44,6 +44,9 @@ def register(sub):
     p.add_argument("--max-side", type=int, default=S.MAX_SIDE,
                    help="largest side of the corrected view (px); wider views are narrowed at the same scale")
     p.add_argument("--spp", type=int, default=16, help="samples per pixel when INPUT is a scene name")
+    p.add_argument("--draft-quality", type=int, default=S.DRAFT_QUALITY, metavar="Q",
+                   help="JPEG quality (1-100) of the frames sent while the view moves; a still view is always sent "
+                        f"exact (default {S.DRAFT_QUALITY}; 0: every frame exact)")
     m = p.add_argument_group("--measure: the page's measures for one view, printed as JSON")
     m.add_argument("--measure", action="store_true", help="print the measures of one view and exit")
     m.add_argument("--view", default="perspective", choices=S.KINDS)
@@ -79,6 +82,8 @@ def run(args):
         raise UsageError(f"--port must be in 0..65535, got {args.port}")
     if args.max_side < 16:
         raise UsageError(f"--max-side must be >= 16, got {args.max_side}")
+    if not 0 <= args.draft_quality <= 100:
+        raise UsageError(f"--draft-quality must be in 0..100, got {args.draft_quality}")
     lens = load(args.model)
     unc = S.load_uncertainty(args.model, args.diagnostics)
     source = S.Source(args.image, lens, spp=args.spp)
@@ -93,7 +98,8 @@ def run(args):
     if not local:
         print(f"warning: serving on {args.host}: anyone who can reach this address sees {args.image}",
               file=sys.stderr)
-    viewer = srv.Viewer(lens, source, uncertainty=unc, model_name=os.path.basename(args.model), max_side=args.max_side)
+    viewer = srv.Viewer(lens, source, uncertainty=unc, model_name=os.path.basename(args.model), max_side=args.max_side,
+                        draft_quality=args.draft_quality)
     print(f"viewer: {url}  ({source.kind} {source.name}, {source.n_frames} frame(s); Ctrl-C to stop)", flush=True)
     if args.open:
         threading.Timer(0.5, webbrowser.open, (url,)).start()

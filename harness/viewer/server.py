@@ -3,9 +3,16 @@
 Why this stack: Starlette is a small, maintained ASGI toolkit whose
 WebSocket is the whole transport (no build step, no client library: the
 page uses the browser's own ``WebSocket``); uvicorn runs it in the command's
-process.  Frames travel as raw 8-bit RGB (or grey; no encoding on the server, none to
-decode in the page, which adds the alpha and calls ``putImageData``), so what
-the page paints is byte for byte what ``correction.correct`` returned.
+process.  A still view's frame travels as raw 8-bit RGB (or grey; the page
+adds the alpha and calls ``putImageData``), so what the page paints is byte
+for byte what ``correction.correct`` returned.  While the view moves (the
+page marks those requests ``draft``) frames travel as JPEG
+through a draft map (``correction.draft_map``: exact every 4th pixel,
+bilinear between, a quarter of the CPU of the exact map) as JPEG
+(``session.draft_jpeg``, a tenth of the bytes); on two cores the server's
+exact map and the browser's share of a raw 3 MB frame held a drag to
+7 updates/s.  Once the view has stayed still for :data:`MEASURE_DELAY` its
+exact frame follows, then its measures.
 
 Safety: the app answers ``/``, its three static files (read once, at start)
 and ``/ws``; nothing a request names reaches the file system (frames come
@@ -25,7 +32,7 @@ import time
 from pathlib import Path
 
 from core.errors import USER_ERRORS, UsageError
-from correction import METHODS, build_map, correct, magnification
+from correction import METHODS, apply_map, build_map, check_output, correct, draft_map, magnification, prepare_image
 from correction.maps import is_cached
 from harness.viewer import session as S
 
@@ -52,8 +59,10 @@ def _imports():
 class Viewer:
     """What one server shows: the lens, the input, the stated uncertainty (shared by every page)."""
 
-    def __init__(self, lens, source: S.Source, *, uncertainty=None, model_name="", max_side=S.MAX_SIDE):
+    def __init__(self, lens, source: S.Source, *, uncertainty=None, model_name="", max_side=S.MAX_SIDE,
+                 draft_quality=S.DRAFT_QUALITY):
         self.lens, self.source, self.max_side = lens, source, max_side
+        self.draft_quality = int(draft_quality)
         self.model_name = model_name
         self.uncertainty = S.uncertainty_overlay(lens, uncertainty)
         self.circle = S.image_circle(lens)
@@ -66,10 +75,14 @@ class Viewer:
             "image_size": list(lens.image_size), "principal_point": list(lens.principal_point)},
             "circle": self.circle, "uncertainty": self.uncertainty, "methods": list(METHODS),
             "kinds": list(S.KINDS), "faces": list(S.CUBE_FACES), "scale_range": list(S.SCALE_RANGE),
-            "max_side": self.max_side, "heat_octaves": S.HEAT_OCTAVES}
+            "max_side": self.max_side, "heat_octaves": S.HEAT_OCTAVES, "draft_quality": self.draft_quality}
 
     def render(self, req: dict, sent_frame):
-        """The answer to one view request: ``(header dict, [buffers])`` (runs in a worker thread)."""
+        """The answer to one view request (runs in a worker thread).
+
+        Returns ``(header, buffers, last)``, ``last`` what the measures need.
+        A request marked ``draft`` (the view is moving) is answered through
+        ``correction.draft_map`` with JPEG panes, unless drafts are off."""
         t0 = time.perf_counter()
         started = time.time()
         lens = self.lens
@@ -82,23 +95,35 @@ class Viewer:
                 raise UsageError(f"unknown method {m!r}; valid: {', '.join(METHODS)}")
         frame = int(_int(req.get("frame", 0)))
         img = self.source.frame(frame)
+        draft = bool(req.get("draft")) and self.draft_quality > 0
         cached = is_cached(lens, view)
-        m = build_map(lens, view)
+        coarse = draft and not cached           # a view seen before has its exact map already
+        if coarse:
+            prepared = prepare_image(img, lens)
+            for meth in methods:
+                check_output(view, prepared.shape, prepared.dtype, meth)
+            m = draft_map(lens, view)
+        else:
+            m = build_map(lens, view)
         t_map = time.perf_counter()
         panes, outs, bufs = [], [], []
         for meth in methods:
-            out, _ = correct(img, lens, view, meth)
+            if coarse:
+                out = apply_map(prepared, m, meth, 0, lens=lens, view=view)
+            else:
+                out, _ = correct(img, lens, view, meth)
             outs.append(out)
             px = S.to_wire(out)
             panes.append({"method": meth, "w": int(view.width), "h": int(view.height), "ch": _ch(px),
-                          "buf": len(bufs)})
-            bufs.append(px)
+                          "buf": len(bufs), **({"fmt": "jpeg"} if draft else {})})
+            bufs.append(S.draft_jpeg(px, self.draft_quality) if draft else px)
         t_corr = time.perf_counter()
         head = {"type": "frame", "seq": req.get("seq"), "t_input": req.get("t_input"), "frame": frame,
+                "draft": draft,
                 "view": {"kind": kind, **{k: v for k, v in kw.items()}, "scale": scale, "width": int(view.width),
                          "height": int(view.height), "narrowed": narrowed},
                 "cli": S.correct_args(kind, kw, scale, methods[0]),
-                "map_built": not cached, "panes": panes, "footprint": S.footprint(m),
+                "map_built": not cached and not coarse, "draft_map": coarse, "panes": panes, "footprint": S.footprint(m),
                 "seen": float(m.valid.mean())}
         if req.get("heat"):
             head["heat"] = {"w": int(view.width), "h": int(view.height), "ch": 4, "buf": len(bufs)}
@@ -222,12 +247,7 @@ class Connection:
             except Exception as e:  # noqa: BLE001 - whatever fails, the page is told and the server goes on
                 await self.send_json({"type": "error", "seq": req.get("seq"), "message": _line(e)})
                 continue
-            if "source" in head:
-                self.sent_frame = head["frame"]
-            key = (last[1], last[3], head["frame"])
-            if self.last is None or (self.last[1], self.last[3], self.last[5]) != key:
-                self._cancel_flicker()
-            self.last = (*last[:4], last[4], head["frame"])
+            self._sent(head, last)
             self.render_count += 1
             try:            # the next frame is computed while this one travels, sent once the last is painted
                 await asyncio.wait_for(self.acked.wait(), ACK_TIMEOUT)
@@ -236,14 +256,50 @@ class Connection:
             self.acked.clear()
             head["clock"]["sent"] = 1e3 * time.time()
             await self.send_bytes(pack(head, bufs))
-            if req.get("measures", True):
-                if self.measure_task is not None:
-                    self.measure_task.cancel()
-                self.measure_task = asyncio.create_task(self.measure(self.render_count, req.get("seq")))
+            if self.measure_task is not None:
+                self.measure_task.cancel()
+                self.measure_task = None
+            if req.get("measures", True) or head["draft"]:
+                self.measure_task = asyncio.create_task(self.settle(self.render_count, req, head["draft"]))
+
+    def _sent(self, head, last):
+        if "source" in head:
+            self.sent_frame = head["frame"]
+        key = (last[1], last[3], head["frame"])
+        if self.last is None or (self.last[1], self.last[3], self.last[5]) != key:
+            self._cancel_flicker()
+        self.last = (*last[:4], last[4], head["frame"])
+
+    def _moved(self, count):
+        return count != self.render_count or self.wake.is_set()
+
+    async def settle(self, count, req, draft):
+        """Once the view has stayed still for MEASURE_DELAY: a draft's exact frame (sent after the page
+        painted the draft), then the measures."""
+        await asyncio.sleep(MEASURE_DELAY)
+        if self._moved(count):
+            return
+        if draft:
+            try:
+                head, bufs, last = await asyncio.to_thread(self.v.render, dict(req, draft=False), self.sent_frame)
+            except Exception as e:  # noqa: BLE001 - the draft showed; the page is told why the exact one did not
+                await self.send_json({"type": "error", "seq": req.get("seq"), "message": _line(e)})
+                return
+            try:
+                await asyncio.wait_for(self.acked.wait(), ACK_TIMEOUT)
+            except asyncio.TimeoutError:
+                pass
+            if self._moved(count):
+                return
+            self.acked.clear()
+            self._sent(head, last)
+            head["clock"]["sent"] = 1e3 * time.time()
+            await self.send_bytes(pack(head, bufs))
+        if req.get("measures", True):
+            await self.measure(count, req.get("seq"))
 
     async def measure(self, count, seq):
-        await asyncio.sleep(MEASURE_DELAY)
-        if count != self.render_count or self.wake.is_set():
+        if self._moved(count):
             return
         img, view, scale, method, out, frame = self.last
         try:

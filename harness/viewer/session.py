@@ -47,6 +47,8 @@ SCALE_RANGE = (0.125, 8.0)
 SOURCE_DISPLAY_SIDE = 1024
 #: local scale range of the heat overlay (octaves either side of 1x)
 HEAT_OCTAVES = 3.0
+#: JPEG quality of a draft frame (sent while a drag, wheel, slider or video moves the view; 0: none)
+DRAFT_QUALITY = 90
 
 
 # -- the input ------------------------------------------------------------------------------------------
@@ -241,6 +243,21 @@ def to_wire(img) -> np.ndarray:
     if a.shape[2] in (3, 4):
         return cv2.cvtColor(a, cv2.COLOR_BGR2RGB if a.shape[2] == 3 else cv2.COLOR_BGRA2RGB)
     return np.ascontiguousarray(a[..., 0])
+
+
+def draft_jpeg(rgb, quality: int = DRAFT_QUALITY) -> np.ndarray:
+    """A frame as :func:`to_wire` gives it, as JPEG bytes at ``quality`` (chroma at half resolution, 4:2:0).
+
+    The page paints these while the view moves; a view that stays still is
+    sent again exact.  4:2:0 halves the page's decoding, the part of a
+    drag's frame the browser pays most for (docs/decisions.md).
+    """
+    a = rgb if rgb.ndim == 2 else cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".jpg", a, [cv2.IMWRITE_JPEG_QUALITY, int(quality),
+                                       cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444])
+    if not ok:
+        raise RuntimeError("JPEG encoding failed")
+    return buf.reshape(-1)
 
 
 def source_display(img, side: int = SOURCE_DISPLAY_SIDE):
@@ -485,5 +502,5 @@ def uncertainty_overlay(lens, unc: dict | None) -> dict | None:
 
 
 __all__ = ["Source", "view_of", "aim_at", "view_kwargs", "correct_args", "measures", "pan_flicker", "pan_views_facing",
-           "heat_overlay", "footprint", "image_circle", "load_uncertainty", "uncertainty_overlay", "METHODS",
+           "heat_overlay", "draft_jpeg", "footprint", "image_circle", "load_uncertainty", "uncertainty_overlay", "METHODS",
            "KINDS", "MAX_SIDE", "SCALE_RANGE"]

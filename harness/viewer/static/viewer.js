@@ -5,7 +5,7 @@ const $ = (id) => document.getElementById(id);
 const KIND_DEFAULTS = {perspective: {fov: 90}, equirect: {}, cylindrical: {vfov: 120}, cubemap: {}};
 const state = {type: "view", kind: "perspective", yaw: 0, pitch: 0, roll: 0, fov: 90, vfov: null,
                face: "front", scale: 1, method: "bilinear", methodB: "prefilter", ab: false, heat: false,
-               measures: true, frame: 0, seq: 0, t_input: 0};
+               measures: true, frame: 0, seq: 0, t_input: 0, drafts: true};
 const stats = {painted: 0, latencies: [], frames: [], lastHead: null, errors: 0};
 window.viewerStats = stats;
 window.viewerState = state;
@@ -19,17 +19,27 @@ function connect() {
   ws.onclose = () => { $("status").textContent = "disconnected (is the server running?)"; };
   ws.onmessage = (ev) => {
     if (typeof ev.data === "string") onJson(JSON.parse(ev.data));
-    else onFrame(ev.data);
+    else frameArrived(ev.data);
   };
 }
 
+let queued = null;    // a moving view's request waiting for the next animation frame: {extra, t}
 function send(extra) {
   if (!ws || ws.readyState !== 1) return;
+  const t = queued ? queued.t : performance.now();
+  queued = null;
   state.seq += 1;
-  state.t_input = performance.now();
+  state.t_input = t;    // the oldest input event this request answers
   ws.send(JSON.stringify(Object.assign({}, state, extra || {})));
 }
 window.viewerSend = send;
+
+function sendMoving() {
+  // pointer and wheel events come faster than frames: one request per animation frame, the latest state
+  if (queued) return;
+  queued = {t: performance.now()};
+  requestAnimationFrame(() => { if (queued) send(moving()); });
+}
 
 function fillSelect(sel, items, value) {
   sel.innerHTML = "";
@@ -144,6 +154,23 @@ function put(canvas, buf, off, w, h, ch) {
   canvas.getContext("2d").putImageData(img, 0, 0);
 }
 
+function decodeJpeg(buf, off, len) {
+  // a draft frame (JPEG, sent while the view moves): decoded by the browser, off the main thread
+  return createImageBitmap(new Blob([new Uint8Array(buf, off, len)], {type: "image/jpeg"}),
+                           {colorSpaceConversion: "none", premultiplyAlpha: "none"});
+}
+
+function putBitmap(canvas, bmp, w, h) {
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  canvas.getContext("2d").drawImage(bmp, 0, 0);
+  bmp.close();
+}
+
+function moving() {
+  // the flag of a request made while the view moves: the server answers it with a draft, then exact once still
+  return {draft: Boolean(state.drafts)};
+}
+
 function fit(stage, frame, w, h, native) {
   stage.classList.toggle("native", native);
   let k = 1;
@@ -157,20 +184,45 @@ function fit(stage, frame, w, h, native) {
   return k;
 }
 
-function onFrame(data) {
-  const tRecv = performance.now();
+// A frame is decoded, then drawn and painted, in the order frames came.  The server sends the next frame
+// once the page acks the last, and the page acks a frame when it starts decoding it: the next one travels
+// and is decoded while this one is drawn and painted, and at most one waits here for its decode.
+let decoding = false, waitingFrame = null, lastPaint = Promise.resolve();
+function frameArrived(data, tRecv) {
+  tRecv = tRecv || performance.now();
+  if (decoding) { waitingFrame = {data, tRecv}; return; }
+  decoding = true;
   const dv = new DataView(data);
   const n = dv.getUint32(0, true);
   const head = JSON.parse(new TextDecoder().decode(new Uint8Array(data, 4, n)));
-  const base = 4 + n;
-  const at = (i) => base + head.buffers[i][0];
-  showError("");
+  if (ws && ws.readyState === 1) ws.send(JSON.stringify({type: "ack", seq: head.seq}));
+  const at = (i) => 4 + n + head.buffers[i][0];
+  const decoded = Promise.all(head.panes.map((p) => (p.fmt === "jpeg"
+    ? decodeJpeg(data, at(p.buf), head.buffers[p.buf][1]) : null)))
+    .then((bitmaps) => ({bitmaps, tPanes: performance.now()}),
+          (err) => ({err, bitmaps: head.panes.map(() => null), tPanes: performance.now()}));
+  decoded.then(() => {
+    decoding = false;
+    if (waitingFrame) { const w = waitingFrame; waitingFrame = null; frameArrived(w.data, w.tRecv); }
+  });
+  lastPaint = Promise.all([lastPaint, decoded]).then(([, dec]) => drawFrame(data, head, at, dec, tRecv))
+    .catch((err) => { stats.errors += 1; showError(`the page could not draw a frame: ${err}`); });
+}
+
+function drawFrame(data, head, at, dec, tRecv) {
+  // the panes (a draft's decoded bitmaps, or raw pixels), the overlays and labels; resolves once painted
+  showError(dec.err ? `a draft frame could not be decoded (${dec.err}); the exact frame follows when the view stops`
+    : "");
   stats.lastHead = head;
   const a = head.panes[0];
-  put($("outA"), data, at(a.buf), a.w, a.h, a.ch);
   const B = $("outB");
+  const tPanes = dec.tPanes;
+  head.panes.forEach((p, i) => {
+    const canvas = i ? B : $("outA");
+    if (p.fmt !== "jpeg") put(canvas, data, at(p.buf), p.w, p.h, p.ch);
+    else if (dec.bitmaps[i]) putBitmap(canvas, dec.bitmaps[i], p.w, p.h);
+  });
   B.hidden = head.panes.length < 2;
-  if (head.panes.length > 1) { const b = head.panes[1]; put(B, data, at(b.buf), b.w, b.h, b.ch); }
   $("heatCanvas").hidden = !head.heat;
   $("heatLegend").hidden = !head.heat;
   if (head.heat) put($("heatCanvas"), data, at(head.heat.buf), head.heat.w, head.heat.h, 4);
@@ -191,6 +243,7 @@ function onFrame(data) {
   $("paneLabel").textContent = head.panes.map((p, i) => `${i ? "B" : "A"}: ${p.method}`).join(" | ") +
     ` · ${v.width}×${v.height} px` +
     (zoom < 1 ? ` shown at ${Math.round(100 * zoom)} % (1:1 pixels: as computed)` : "") +
+    (head.draft ? ` · draft (JPEG q${hello.draft_quality}) while moving` : "") +
     (v.narrowed ? ` (field of view narrowed to ${v.fov_deg.toFixed(1)}° ` +
     `to stay within ${hello.max_side} px)` : "");
   $("aim").textContent = `yaw ${v.yaw.toFixed(1)}° pitch ${v.pitch.toFixed(1)}°` +
@@ -200,32 +253,39 @@ function onFrame(data) {
   $("cli").textContent = "python -m harness correct INPUT --model LENS --out OUT.png " + head.cli.join(" ");
   $("cli").dataset.args = JSON.stringify(head.cli);
   $("frameOut").textContent = `${head.frame + 1} / ${hello.source.frames}`;
-  $("mapState").textContent = head.map_built ? "map built for this view" : "map reused";
+  $("mapState").textContent = head.draft_map ? "draft map (exact every 4th pixel) while moving"
+    : head.map_built ? "map built for this view" : "map reused";
   const t0 = head.t_input, tDrawn = performance.now();
-  requestAnimationFrame(() => {
+  return new Promise((painted) => requestAnimationFrame(() => {
     const ch = new MessageChannel();      // runs after the frame that holds this paint
     ch.port1.onmessage = () => {
       stats.painted += 1;
       stats.latencies.push(performance.now() - t0);
       stats.frames.push({seq: head.seq, frame: head.frame, map_built: head.map_built, ms: head.ms,
-                         page_ms: tDrawn - tRecv, recv_at: tRecv - t0,
+                         draft: head.draft, source: Boolean(head.source), page_ms: tDrawn - tRecv, panes_ms: tPanes - tRecv, recv_at: tRecv - t0,
+                         paint_wait: performance.now() - tDrawn,
                          // server clock (epoch ms) against the page's: queued, waited for the last paint, in transit
                          queued: head.clock.started - (performance.timeOrigin + t0),
                          held: head.clock.sent - head.clock.done,
                          transit: performance.timeOrigin + tRecv - head.clock.sent});
       if (stats.frames.length > 2000) { stats.frames.shift(); stats.latencies.shift(); }
+      document.body.dataset.exact = head.draft ? "0" : "1";
       document.body.dataset.painted = String(head.seq);
-      if (ws && ws.readyState === 1) ws.send(JSON.stringify({type: "ack", seq: head.seq}));
       if (playing) advance();
+      painted();
     };
     ch.port2.postMessage(0);
-  });
+  }));
 }
 
 function drawSource() {
-  const c = $("srcOverlay"), s = $("src");
-  if (c.width !== s.width || c.height !== s.height) { c.width = s.width; c.height = s.height; }
-  const g = c.getContext("2d"), k = srcFactor;
+  // the overlay at the size it is shown (device pixels), not the fisheye frame's: redrawn on every frame
+  const c = $("srcOverlay"), s = $("src"), f = $("srcFrame");
+  const dpr = window.devicePixelRatio || 1;
+  const dw = Math.max(1, Math.round((f.clientWidth || s.width) * dpr));
+  const dh = Math.max(1, Math.round((f.clientHeight || s.height) * dpr));
+  if (c.width !== dw || c.height !== dh) { c.width = dw; c.height = dh; }
+  const g = c.getContext("2d"), k = srcFactor * dw / s.width;     // overlay px per source px
   g.clearRect(0, 0, c.width, c.height);
   const line = (pts, color, width, dash) => {
     if (!pts || pts.length < 2) return;
@@ -287,7 +347,7 @@ $("outStage").addEventListener("pointermove", (e) => {
     state.yaw = ((state.yaw - dx * k + 540) % 360) - 180;
     state.pitch = Math.max(-90, Math.min(90, state.pitch + dy * k));
   }
-  send();
+  sendMoving();
 });
 const endDrag = () => { drag = null; };
 $("outStage").addEventListener("pointerup", endDrag);
@@ -299,7 +359,7 @@ $("outStage").addEventListener("wheel", (e) => {
   const max = state.kind === "perspective" ? 179 : 360;
   state.fov = Math.max(1, Math.min(max, (state.fov || 90) * f));
   if (state.vfov !== null) state.vfov = Math.max(1, Math.min(state.kind === "equirect" ? 360 : 179, state.vfov * f));
-  send();
+  sendMoving();
 }, {passive: false});
 
 // a click on the fisheye frame aims the view there (the server asks the lens for the direction)
@@ -314,7 +374,8 @@ $("srcStage").addEventListener("click", (e) => {
 // -- controls ------------------------------------------------------------------------------------------
 $("kind").onchange = () => { state.kind = $("kind").value; kindDefaults(state.kind); send(); };
 $("face").onchange = () => { state.face = $("face").value; send(); };
-$("scale").oninput = () => { scaleFromSlider(); send(); };
+$("scale").oninput = () => { scaleFromSlider(); sendMoving(); };
+$("drafts").onchange = () => { state.drafts = $("drafts").checked; };
 $("method").onchange = () => { state.method = $("method").value; send(); };
 $("methodB").onchange = () => { state.methodB = $("methodB").value; send(); };
 $("ab").onchange = () => { state.ab = $("ab").checked; send(); };
@@ -324,7 +385,7 @@ $("native").onchange = refit;
 $("swipe").oninput = swipe;
 $("reset").onclick = () => { state.yaw = state.pitch = state.roll = 0; kindDefaults(state.kind); send(); };
 $("flicker").onclick = () => { if (ws) ws.send(JSON.stringify({type: "flicker"})); };
-$("scrub").oninput = () => { state.frame = Number($("scrub").value); send(); };
+$("scrub").oninput = () => { state.frame = Number($("scrub").value); send(moving()); };
 $("play").onclick = () => {
   playing = !playing;
   $("play").textContent = playing ? "pause" : "play";
@@ -342,13 +403,14 @@ function advance() {
     lastFrameTime = performance.now();
     state.frame = (state.frame + 1) % hello.source.frames;
     $("scrub").value = String(state.frame);
-    send();
+    send(moving());
   }, wait);
 }
 function refit() {
   if (!lastView) return;
   fit($("outStage"), $("outFrame"), $("outA").width, $("outA").height, $("native").checked);
   fit($("srcStage"), $("srcFrame"), $("src").width, $("src").height, false);
+  drawSource();
 }
 window.addEventListener("resize", refit);
 scaleFromSlider();
