@@ -46,6 +46,19 @@ def prior_weight(diagnostics, fov_tol_deg):
 #: an unflagged result's disc-mean 2-sigma pixel uncertainty stays below this (px): the accuracy a
 #: user can take as "usable" (the issue's bar for a real photo)
 MAX_SIGMA2_PX = 2.0
+#: width (deg) of the field-angle bins of the stated uncertainty's profile (``*_by_theta``)
+THETA_BIN_DEG = 10.0
+
+
+def by_theta(theta_rad, values, width=THETA_BIN_DEG):
+    """``[[bin centre (deg), mean value, count], ...]`` of ``values`` over field-angle bins ``width`` wide
+    (empty bins left out): how an uncertainty over the frame varies with the field angle."""
+    t = np.degrees(np.asarray(theta_rad, float))
+    v = np.asarray(values, float)
+    ok = np.isfinite(t) & np.isfinite(v)
+    k = np.floor(t[ok] / width).astype(int)
+    return [[float((b + 0.5) * width), float(np.mean(v[ok][k == b])), int(np.count_nonzero(k == b))]
+            for b in np.unique(k)]
 
 def _curve_rays(lens, curves, diagnostics):
     """The curves the fit used (``curves_used``), the rays of their points by ``lens`` and each ray's
@@ -97,8 +110,9 @@ def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, 
     dict
         ``rim_theta_deg`` and ``rim_theta_sigma_deg`` (the field angle at the
         circle and its standard error), ``sigma_arcmin_mean``/``_max``,
-        ``sigma_px_mean``/``_p95``, ``statistical`` (True: residuals treated as
-        independent; systematic errors are not in it).
+        ``sigma_px_mean``/``_p95``, ``sigma_px_by_theta`` (its mean per
+        field-angle bin, :func:`by_theta`), ``statistical`` (True: residuals
+        treated as independent; systematic errors are not in it).
     """
     cov = np.asarray(diagnostics.get("x_cov", []), float)
     lay = diagnostics.get("x_layout") or {}
@@ -152,7 +166,8 @@ def observability(lens, diagnostics, *, inflate=1.0, centre_sigma_px=0.0, n=48, 
         sig_px = np.sqrt(np.maximum(np.trace(cov_p, axis1=1, axis2=2), 0.0))
         out.update(sigma_arcmin_mean=float(np.mean(sig_ang[:npx][body]) * ARCMIN),
                    sigma_arcmin_max=float(np.max(sig_ang[:npx][body]) * ARCMIN),
-                   sigma_px_mean=float(np.mean(sig_px)), sigma_px_p95=float(np.percentile(sig_px, 95)))
+                   sigma_px_mean=float(np.mean(sig_px)), sigma_px_p95=float(np.percentile(sig_px, 95)),
+                   sigma_px_by_theta=by_theta(th[:npx][body][jok], sig_px))
     return out
 
 def _dtheta(d, G):
@@ -236,7 +251,8 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         ``a_range_open`` (an end reached the grid's edge: "at least"),
         ``valley_px_2sigma`` and ``valley_arcmin_2sigma`` (mean pixel and
         angular displacement of the rays inside the image circle and the
-        frame at the interval's farther end).
+        frame at the interval's farther end), ``valley_px_by_theta`` (that
+        pixel displacement per field-angle bin, :func:`by_theta`).
     """
     cs, d, idx, ids, pts = _curve_rays(lens, curves, diagnostics)
     n_c = len(ids)
@@ -280,14 +296,16 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     g = _frame_grid(lens, 48)
     r, rok = lens.unproject(g)
     g, r = g[rok], r[rok]
-    worst_px, worst_am = 0.0, 0.0
+    worst_px, worst_am, profile = 0.0, 0.0, []
     for a in (a_lo, a_hi):
         q, qok = lens.project(valley_map(r, a))
         if np.any(qok):
-            worst_px = max(worst_px, float(np.mean(np.hypot(*(q[qok] - g[qok]).T))))
+            moved = np.hypot(*(q[qok] - g[qok]).T)
+            if float(np.mean(moved)) >= worst_px:
+                worst_px, profile = float(np.mean(moved)), by_theta(field_angle(r[qok]), moved)
             worst_am = max(worst_am, float(np.mean(ray_angle(r[qok], valley_map(r[qok], a))) * ARCMIN))
     return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
-            "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am}
+            "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am, "valley_px_by_theta": profile}
 
 def _crossing(f, inside, outside, rel=2.0 ** -12):
     """The end of ``[inside, outside]`` where ``f`` (<= 0 at ``inside``, > 0 at ``outside``) crosses zero, to
@@ -415,6 +433,16 @@ def second_opinion(solver, res, inflate, refit):
             "alternative_chi2": float(chi2), "alternative_credible": credible(chi2, dp),
             "alternative_px": lens_disagreement(res.lens, other.lens)}
 
+def uncertainty_by_theta(obs, rest2=0.0):
+    """The stated 2-sigma per field-angle bin, ``[[deg, px], ...]``: twice the statistical sigma and the
+    valley's displacement of that bin, with ``rest2`` (the squared model and released-pair terms, known
+    only as disc means) added in quadrature to every bin."""
+    stat = {row[0]: 2.0 * row[1] for row in obs.get("sigma_px_by_theta") or []}
+    valley = {row[0]: row[1] for row in obs.get("valley_px_by_theta") or []}
+    return [[t, math.sqrt(stat.get(t, 0.0) ** 2 + valley.get(t, 0.0) ** 2 + rest2)]
+            for t in sorted(set(stat) | set(valley))]
+
+
 def judge(obs, circle_method, circle_measurement, prior):
     """The flags of a result: one line each, with what would settle it."""
     flags = []
@@ -430,6 +458,7 @@ def judge(obs, circle_method, circle_measurement, prior):
     released = math.sqrt(2.0) * float(cp.get("released_px", 0.0) or 0.0)
     s2 = math.sqrt(stat ** 2 + valley ** 2 + model ** 2 + released ** 2)
     obs["uncertainty_px_2sigma"] = s2
+    obs["uncertainty_px_2sigma_by_theta"] = uncertainty_by_theta(obs, model ** 2 + released ** 2)
     if not np.isfinite(s2) or s2 > MAX_SIGMA2_PX:
         cue = ("another photo of the same camera, or a target tilted against the optical axis"
                if prior is not None else

@@ -40,6 +40,24 @@ def test_a_room_seen_along_its_axes_is_flagged_with_what_would_settle_it():
     assert angular_error(m, cal.lens)["mean"] > 10.0
 
 
+def test_the_stated_uncertainty_per_field_angle():
+    """The profiles by field angle (what the viewer draws as rings): their count-weighted means are the disc
+    means the flags use, the combined 2-sigma is at least each part in every bin, and the valley, open here,
+    leaves the rim where the measured image circle pins it (measured: 52.7 px at 65 deg, 0.9 px at 95)."""
+    m, cs = _room((0.0, 0.0, 0.0))
+    o = pipeline.calibrate(curves=cs).observability
+    sp, vp = o["sigma_px_by_theta"], o["valley_px_by_theta"]
+    for prof, mean in ((sp, o["sigma_px_mean"]), (vp, o["valley_px_2sigma"])):
+        t, v, n = np.asarray(prof, float).T
+        assert np.all(np.diff(t) > 0) and np.all(n >= 1)
+        assert np.isclose(np.sum(v * n) / np.sum(n), mean, rtol=1e-9)
+    stat, valley = {r[0]: 2 * r[1] for r in sp}, {r[0]: r[1] for r in vp}
+    for t, u in o["uncertainty_px_2sigma_by_theta"]:
+        assert u >= max(stat.get(t, 0.0), valley.get(t, 0.0)) - 1e-12
+    v = np.asarray(vp, float)[:, 1]
+    assert v[-1] < 0.1 * v.max() and v.argmax() not in (0, len(v) - 1)
+
+
 def test_the_prior_weight_is_a_gaussian_of_the_stated_tolerance():
     w = observability.prior_weight({"residual_rms_arcmin": 60.0 * 180 / np.pi * 1e-3, "n_points": 400}, 1.0)
     # s = 1e-3 rad, sigma_p = 1 deg, N = 400: s / (sigma_p sqrt N)

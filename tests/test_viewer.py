@@ -380,7 +380,8 @@ def test_server_serves_only_its_page(scene):
 
 #: the observability fields calibrate writes to diagnostics.json (solvers.observability), for the overlay
 OBSERVABILITY = {"sigma_px_mean": 0.21, "sigma_px_p95": 0.4, "uncertainty_px_2sigma": 0.5, "valley_px_2sigma": 0.1,
-                 "rim_theta_deg": 91.0, "rim_theta_sigma_deg": 0.75}
+                 "rim_theta_deg": 91.0, "rim_theta_sigma_deg": 0.75,
+                 "uncertainty_px_2sigma_by_theta": [[5.0, 0.2], [45.0, 0.6], [85.0, 1.4], [95.0, "bad"]]}
 
 
 def test_stated_uncertainty_overlay(scene, tmp_path):
@@ -396,6 +397,14 @@ def test_stated_uncertainty_overlay(scene, tmp_path):
     want = [lens.project(np.array([[math.sin(t), 0.0, math.cos(t)]]))[0][0, 0] - cx
             for t in np.radians([89.5, 91.0, 92.5])]
     assert np.allclose(radii, want, rtol=1e-3) and radii[0] < radii[1] < radii[2]
+    # the profile: one ring per field-angle bin at that angle through the lens, with its 2-sigma (a row that
+    # is not a number is left out)
+    rings = unc["theta_rings"]
+    assert [(r["theta_deg"], r["px_2sigma"]) for r in rings] == [(5.0, 0.2), (45.0, 0.6), (85.0, 1.4)]
+    for r in rings:
+        t = math.radians(r["theta_deg"])
+        want = lens.project(np.array([[math.sin(t), 0.0, math.cos(t)]]))[0][0, 0] - cx
+        assert np.isclose(np.mean(np.hypot(*(np.asarray(r["points"]) - (cx, cy)).T)), want, rtol=1e-3)
     assert S.load_uncertainty(str(d / "lens.json")) is None        # no diagnostics beside it: no overlay
     r = _cli("view", str(d / "fish.png"), "--model", str(d / "lens.json"), "--diagnostics",
              str(tmp_path / "none.json"), check=False)
@@ -414,6 +423,7 @@ def test_page_ab_heat_error_and_screenshot(scene, browser, tmp_path):
         page.goto(srv.url)
         _wait_frame(page)
         assert "2σ 0.500 px" in page.inner_text("#uncText")
+        assert "2σ by field angle (rings): 5° 0.200 px, 45° 0.600 px, 85° 1.40 px" in page.inner_text("#uncText")
         page.locator("#kind").select_option("cubemap")
         page.locator("#scale").fill("3")             # 8x: a cube face of ~1000 px, above --max-side 400
         page.wait_for_function("!document.getElementById('error').hidden", timeout=30000)

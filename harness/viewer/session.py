@@ -454,7 +454,8 @@ def load_uncertainty(model_path: str, diagnostics: str | None = None) -> dict | 
     the model file; None when there is none (a lens not from ``calibrate``).
     Returns the observability fields the page draws: the 2-sigma disc mean
     (px), its statistical part, the 95th percentile of the statistical sigma,
-    and the field angle at the image circle with its standard error.
+    the 2-sigma per field angle (``[[deg, px], ...]``, empty for an older
+    file), and the field angle at the image circle with its standard error.
     """
     path = diagnostics or os.path.join(os.path.dirname(os.path.abspath(model_path)), "diagnostics.json")
     if not os.path.isfile(path):
@@ -481,7 +482,15 @@ def load_uncertainty(model_path: str, diagnostics: str | None = None) -> dict | 
         return v if math.isfinite(v) else None
 
     sig = f("sigma_px_mean")
-    return {"path": path, "status": d.get("status"),
+    profile = []
+    for row in obs.get("uncertainty_px_2sigma_by_theta") or []:
+        try:
+            t, v = float(row[0]), float(row[1])
+        except (TypeError, ValueError, IndexError):
+            continue
+        if math.isfinite(t) and math.isfinite(v):
+            profile.append([t, v])
+    return {"path": path, "status": d.get("status"), "px_2sigma_by_theta": profile,
             "px_2sigma": f("uncertainty_px_2sigma"),
             "stat_px_2sigma": None if sig is None else 2.0 * sig,
             "sigma_px_p95": f("sigma_px_p95"), "valley_px_2sigma": f("valley_px_2sigma"),
@@ -490,10 +499,14 @@ def load_uncertainty(model_path: str, diagnostics: str | None = None) -> dict | 
 
 
 def uncertainty_overlay(lens, unc: dict | None) -> dict | None:
-    """What the page draws for the stated uncertainty: the circles at the rim's field angle +- 2 sigma."""
+    """What the page draws for the stated uncertainty: the circles at the rim's field angle +- 2 sigma, and
+    one ring per field-angle bin of the 2-sigma profile (drawn through the lens, with its px)."""
     if not unc:
         return None
     out = dict(unc)
+    top = math.degrees(lens.theta_max)
+    out["theta_rings"] = [{"theta_deg": t, "px_2sigma": v, "points": field_circle(lens, t)}
+                          for t, v in unc.get("px_2sigma_by_theta") or [] if 0 < t <= top]
     th, s = unc.get("rim_theta_deg"), unc.get("rim_theta_sigma_deg")
     if th is not None and s is not None:
         out["rim_circles"] = [field_circle(lens, min(th + k * 2 * s, math.degrees(lens.theta_max)))

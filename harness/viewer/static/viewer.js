@@ -79,7 +79,9 @@ function onJson(d) {
       $("uncText").hidden = false;
       $("uncText").textContent = `stated uncertainty (calibrate, ${u.status}): 2σ ${f(u.px_2sigma)} px disc mean ` +
         `(statistical ${f(u.stat_px_2sigma)} px, valley ${f(u.valley_px_2sigma)} px); field angle at the rim ` +
-        `${f(u.rim_theta_deg)}° ± ${f(u.rim_theta_sigma_deg)}° (drawn ±2σ on the fisheye frame)`;
+        `${f(u.rim_theta_deg)}° ± ${f(u.rim_theta_sigma_deg)}° (drawn ±2σ on the fisheye frame)` +
+        (u.theta_rings && u.theta_rings.length ? "; 2σ by field angle (rings): " +
+          u.theta_rings.map((r) => `${r.theta_deg.toFixed(0)}° ${f(r.px_2sigma)} px`).join(", ") : "");
     }
     kindDefaults(state.kind);
     send();
@@ -299,6 +301,19 @@ function drawSource() {
   if (hello.uncertainty && hello.uncertainty.rim_circles && $("unc").checked) {
     for (const c2 of [hello.uncertainty.rim_circles[0], hello.uncertainty.rim_circles[2]]) {
       line(c2, "rgba(255,60,255,0.9)", 1.2, [4, 3]);
+    }
+  }
+  if (hello.uncertainty && hello.uncertainty.theta_rings && $("unc").checked) {
+    // the stated 2-sigma per field angle: a ring at each bin's angle, green below 0.5 px to red at 2 px and
+    // above (the unflagged bar), labelled with its value
+    g.font = `${Math.round(11 * (window.devicePixelRatio || 1))}px system-ui, sans-serif`;
+    for (const r of hello.uncertainty.theta_rings) {
+      const q = Math.max(0, Math.min(1, Math.log2(Math.max(r.px_2sigma, 1e-6) / 0.5) / 2));
+      const color = `rgba(${Math.round(60 + 195 * q)},${Math.round(220 - 160 * q)},60,0.85)`;
+      line(r.points, color, 1, [2, 3]);
+      const p = r.points.reduce((a, b) => (b[0] > a[0] ? b : a), r.points[0]);
+      g.fillStyle = color;
+      g.fillText(`${r.px_2sigma.toPrecision(2)}`, p[0] * k + 3, p[1] * k - 3);
     }
   }
   for (const f of footprint) line(f, "rgba(60,255,120,0.95)", 2);
