@@ -272,17 +272,23 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
         # d res / d omega (R <- exp(omega) R moves p by omega x (p - t)): (p - t) x D
         J = np.concatenate([np.cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
         A = J.T @ J
-        delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), J.T @ res.reshape(-1))
+        g = J.T @ res.reshape(-1)
+        delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), g)
         if np.linalg.norm(delta) <= 1e-13 * (1 + np.linalg.norm(t)):
             break  # converged: a line search would only meet rounding
-        for _half in range(8):
+        for half in range(8):
             R2, t2 = _rotvec(delta[:3]) @ R, t + delta[3:]
             p2, rp2, res2 = resid(R2, t2)
             c2 = float(np.sum(res2 ** 2)) if np.all(rp2 > 0) else math.inf
             if c2 <= cost:
                 break
+            if half == 0 and -float(g @ delta) <= 1e-12 * cost:
+                half = 8  # the full step's predicted decrease is rounding: converged, no line search
+                break
             delta = 0.5 * delta
         else:
+            break
+        if half == 8:
             break
         done = cost - c2 <= 1e-15 * max(cost, 1e-300) or np.linalg.norm(delta) <= 1e-13 * (1 + np.linalg.norm(t))
         R, t, p, rp, res, cost = R2, t2, p2, rp2, res2, c2
