@@ -30,9 +30,15 @@ def test_a_rotated_room_is_determined_and_not_flagged():
     assert 92.0 < o["rim_theta_deg"] < 93.0 and o["rim_theta_sigma_deg"] < 0.05
 
 
-def test_a_room_seen_along_its_axes_is_flagged_with_what_would_settle_it():
+@pytest.fixture(scope="module")
+def axes_room():
+    """A room seen along its axes and its calibration (the valley open), shared by two tests."""
     m, cs = _room((0.0, 0.0, 0.0))
-    cal = pipeline.calibrate(curves=cs)
+    return m, pipeline.calibrate(curves=cs)
+
+
+def test_a_room_seen_along_its_axes_is_flagged_with_what_would_settle_it(axes_room):
+    m, cal = axes_room
     assert cal.flagged and "valley" in cal.flags[0] and "--fov" in cal.flags[0]
     # the valley stays open: a scale along it the lines cannot see
     assert cal.observability["a_range_open"] and cal.observability["valley_px_2sigma"] > 10.0
@@ -40,12 +46,11 @@ def test_a_room_seen_along_its_axes_is_flagged_with_what_would_settle_it():
     assert angular_error(m, cal.lens)["mean"] > 10.0
 
 
-def test_the_stated_uncertainty_per_field_angle():
+def test_the_stated_uncertainty_per_field_angle(axes_room):
     """The profiles by field angle (what the viewer draws as rings): their count-weighted means are the disc
     means the flags use, the combined 2-sigma is at least each part in every bin, and the valley, open here,
     leaves the rim where the measured image circle pins it (measured: 52.7 px at 65 deg, 0.9 px at 95)."""
-    m, cs = _room((0.0, 0.0, 0.0))
-    o = pipeline.calibrate(curves=cs).observability
+    o = axes_room[1].observability
     sp, vp = o["sigma_px_by_theta"], o["valley_px_by_theta"]
     for prof, mean in ((sp, o["sigma_px_mean"]), (vp, o["valley_px_2sigma"])):
         t, v, n = np.asarray(prof, float).T
