@@ -344,8 +344,8 @@ class CalibrateOptions:
         Seed of the RANSAC steps and of the held-out split.
     jobs : int
         Processes for ``auto``'s independent fits (its families, its held-out folds;
-        :func:`parallel_map`); the answer does not depend on it.  1 inside a suite, whose task pool owns
-        the cores.
+        :func:`parallel_map`); above 1 the boards are also found on a thread beside the circle and the
+        lines.  The answer does not depend on it.  1 inside a suite, whose task pool owns the cores.
     """
 
     solver: str = DEFAULT_SOLVER
@@ -404,14 +404,17 @@ def calibrate(image=None, *, images=None, curves=None, boards=None, options=None
     nominal = o.nominal_fov_deg if o.nominal_fov_deg is not None else o.fov_deg
     note = progress or (lambda step: None)
     t, clock = {}, _Clock()
+    extracted = curves is None
+    detect = not boards and (o.observe if o.grid is None else o.grid) and images is not None and extracted
+    # the boards need only the photos: with more than one job they are found beside the circle and the lines
+    found = _detect_beside(images) if detect and o.jobs > 1 else None
     circ, method, measured, flags = _circles(images, curves, o.circle, o.seed, note)
     t["circle_s"] = clock.lap()
-    extracted = curves is None
     curves, circ, method = _lines(images, curves, circ, method, o.mode, o.min_length_px, o.seed, nominal, note)
     t["lines_s"] = clock.lap()
     boards, grid_log = list(boards or ()), ([[{"given": len(boards)}]] if boards else [])
-    if not boards and (o.observe if o.grid is None else o.grid) and images is not None and extracted:
-        boards, grid_log = _detect(images, note)
+    if detect:
+        boards, grid_log = _detect(images, note) if found is None else _waited(found, note)
         t["grid_s"] = clock.lap()
     job = _Job.of(o, nominal, circ, method, measured, boards, note)
     res, fitted, held, auto, rejected = _solve_checking_boards(job, curves)
@@ -463,6 +466,24 @@ def _detect(images, note):
         boards += found
         logs.append(log)
     return boards, logs
+
+
+def _detect_beside(images):
+    """:func:`_detect` on a thread of its own (OpenCV's detector releases the GIL): a future."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="boards")
+    try:
+        return pool.submit(_detect, images, lambda step: None)
+    finally:
+        pool.shutdown(wait=False)
+
+
+def _waited(found, note):
+    """The result of :func:`_detect_beside` (``grid_s`` is then the time waited for it, not its own)."""
+    if not found.done():
+        note("checkerboards")
+    return found.result()
 
 
 def _solve_checking_boards(job, curves):

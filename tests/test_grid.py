@@ -75,6 +75,23 @@ def test_a_board_in_a_fisheye_image_is_found_with_its_grid():
     assert inv == 0 and np.sqrt(np.mean(np.sum(res ** 2, 1))) < 0.15
 
 
+def test_boards_found_beside_the_circle_and_lines_are_the_serial_ones():
+    """``calibrate`` with more than one job finds the boards on a thread (pipeline._detect_beside): the same
+    boards, corners and log as the serial detection, and a progress line only when it is waited for."""
+    from solvers import pipeline
+
+    m = lens.preset("equisolid", (384, 384), 185.0)
+    imgs = [_board_image(m), _board_image(m)[:, ::-1].copy()]
+    notes = []
+    serial = pipeline._detect(imgs, notes.append)
+    found = pipeline._detect_beside(imgs)
+    beside = pipeline._waited(found, notes.append)
+    assert found.done() and serial[1] == beside[1] and len(serial[0]) == len(beside[0]) == 2
+    for a, b in zip(serial[0], beside[0]):
+        assert np.array_equal(a.corners, b.corners) and np.array_equal(a.ij, b.ij) and a.group == b.group
+    assert notes.count("checkerboards") in (1, 2)      # the serial one's, and the wait's if it waited
+
+
 def test_no_board_no_detection():
     m = lens.preset("equisolid", (256, 256), 185.0)
     boards, log = detect_boards(synth_room(m, noise=2.0, seed=0).image)
