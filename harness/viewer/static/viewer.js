@@ -306,14 +306,21 @@ function drawSource() {
   if (hello.uncertainty && hello.uncertainty.theta_rings && $("unc").checked) {
     // the stated 2-sigma per field angle: a ring at each bin's angle, green below 0.5 px to red at 2 px and
     // above (the unflagged bar), labelled with its value
-    g.font = `${Math.round(11 * (window.devicePixelRatio || 1))}px system-ui, sans-serif`;
+    // (labels on the upper-right diagonal, one where the last is at least a label's height away)
+    const dpr = window.devicePixelRatio || 1, [ux, uy] = hello.lens.principal_point;
+    g.font = `${Math.round(11 * dpr)}px system-ui, sans-serif`;
+    let last = null;
     for (const r of hello.uncertainty.theta_rings) {
       const q = Math.max(0, Math.min(1, Math.log2(Math.max(r.px_2sigma, 1e-6) / 0.5) / 2));
       const color = `rgba(${Math.round(60 + 195 * q)},${Math.round(220 - 160 * q)},60,0.85)`;
       line(r.points, color, 1, [2, 3]);
-      const p = r.points.reduce((a, b) => (b[0] > a[0] ? b : a), r.points[0]);
+      const p = r.points.reduce((a, b) => ((b[0] - ux) - (b[1] - uy) > (a[0] - ux) - (a[1] - uy) ? b : a),
+                                r.points[0]);
+      const x = (p[0] + 0.5) * k, y = (p[1] + 0.5) * k;
+      if (last && Math.hypot(x - last[0], y - last[1]) < 14 * dpr) continue;
+      last = [x, y];
       g.fillStyle = color;
-      g.fillText(`${r.px_2sigma.toPrecision(2)}`, p[0] * k + 3, p[1] * k - 3);
+      g.fillText(`${r.px_2sigma.toPrecision(2)}`, x + 3 * dpr, y - 3 * dpr);
     }
   }
   for (const f of footprint) line(f, "rgba(60,255,120,0.95)", 2);
