@@ -3,9 +3,10 @@
 A 1024^2 equisolid fisheye image, a 1024^2 perspective view (90 deg, the
 scale that gives 1024 px); ``python -m harness view`` serves it and headless
 Chromium (Debian's, driven by Playwright) drags across the corrected pane
-for ``SECONDS`` per method, twice: as the page does by default (drafts
-while the view moves: the draft map and JPEG) and with drafts off (every
-frame exact: the exact map, raw RGB).  Every drag step turns the view, so
+for ``SECONDS`` per method, three times: as the page does by default
+(drafts while the view moves: the draft map, JPEG, at the size the pane
+shows the view), with "1:1 pixels" (drafts at full size) and with drafts
+off (every frame exact: the exact map, raw RGB).  Every drag step turns the view, so
 every update needs a new map.  Printed per method and mode: painted
 updates per second from the first drag step to the paint of the last view
 asked for, the ratio to bilinear with drafts, the time from the pointer
@@ -15,8 +16,8 @@ time per update, the message's time from the server's send to the page
 drawing the panes), the wait from drawing to the paint, the page's
 requests per second, the same server's rate to a Python WebSocket client
 (no browser), the same answer (``Viewer.render`` and packing) in this
-process without socket or browser, and a draft's PSNR against the exact
-frame.  The target: bilinear >= 20 updates/s.
+process without socket or browser, and a full-size draft's PSNR against
+the exact frame.  The target: bilinear >= 20 updates/s.
 
     python benchmarks/bench_viewer.py [--seconds 4] [--methods bilinear,nearest]
 """
@@ -46,6 +47,9 @@ CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage"]
 SIZE = 1024
+#: the page's three ways: drafts at the size the pane shows them (its default), drafts at full size ("1:1
+#: pixels"), every frame exact (drafts off)
+MODES = ("drafts", "drafts 1:1", "exact")
 #: the drag: pointer events dispatched in the page every 8 ms (125 Hz, a mouse's rate) on the corrected pane;
 #: Playwright's own mouse waits for the browser to acknowledge each event, which under load paces the drag
 #: instead of the viewer
@@ -82,12 +86,13 @@ def scale_for_width(lens, width, fov=90.0):
     return s
 
 
-def in_process(viewer, scale, method, seconds, draft):
+def in_process(viewer, scale, method, seconds, draft, stage=None):
     """Updates per second of the server's own answer (``Viewer.render`` and packing) for a new yaw each time,
     in this process (no socket, no browser)."""
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds or n < 2:
-        req = {"scale": scale, "fov": 90.0, "yaw": 40.0 + 0.0137 * n, "method": method, "draft": draft}
+        req = {"scale": scale, "fov": 90.0, "yaw": 40.0 + 0.0137 * n, "method": method, "draft": draft,
+               "stage": stage}
         server.pack(*viewer.render(req, 0)[:2])
         n += 1
     return n / (time.perf_counter() - t0)
@@ -103,7 +108,7 @@ def draft_psnr(viewer, scale, method):
     return float(cv2.PSNR(shown, exact))
 
 
-def client_rate(url, scale, method, seconds, draft):
+def client_rate(url, scale, method, seconds, draft, stage=None):
     """Updates per second of the same server driven by a Python WebSocket client (no browser): each view
     turned, its frame received, acked."""
     from websockets.sync.client import connect
@@ -114,7 +119,8 @@ def client_rate(url, scale, method, seconds, draft):
         n, t0 = 0, time.perf_counter()
         while time.perf_counter() - t0 < seconds or n < 2:
             ws.send(json.dumps({"type": "view", "scale": scale, "fov": 90.0, "yaw": -30.0 + 0.0137 * n,
-                                "method": method, "seq": n, "measures": False, "draft": draft}))
+                                "method": method, "seq": n, "measures": False, "draft": draft,
+                                "stage": stage}))
             while not isinstance(ws.recv(), bytes):
                 pass
             ws.send(json.dumps({"type": "ack"}))
@@ -122,9 +128,10 @@ def client_rate(url, scale, method, seconds, draft):
         return n / (time.perf_counter() - t0)
 
 
-def browser_rate(page, method, seconds, draft):
+def browser_rate(page, method, seconds, draft, native=False):
     page.evaluate(f"window.viewerState.drafts = {str(draft).lower()}; window.viewerState.method = {method!r}; "
-                  "window.viewerSend();")
+                  f"document.getElementById('native').checked = {str(native).lower()}; "
+                  "document.getElementById('native').onchange(); window.viewerSend();")
     page.wait_for_function(f"window.viewerStats.lastHead && window.viewerStats.lastHead.panes[0].method === "
                            f"{method!r} && document.body.dataset.painted === String(window.viewerState.seq)",
                            timeout=120000)
@@ -185,26 +192,32 @@ def main():
             page.wait_for_function("window.viewerStats && window.viewerStats.painted > 0", timeout=60000)
             page.evaluate(f"window.viewerState.scale = {scale!r}; window.viewerSend();")
             viewer = server.Viewer(lens, session.Source(str(d / "fish.png"), lens))
+            stage = page.evaluate("(() => { const s = document.getElementById('outStage'), k = "
+                                  "window.devicePixelRatio || 1; return [s.clientWidth * k, s.clientHeight * k]; })()")
+            print(f"the pane shows the view in {stage[0]:.0f} x {stage[1]:.0f} device px: drafts are sent at "
+                  f"{session.shown_size(stage, view) or view.size}, with '1:1 pixels' at {view.size}")
             for m in methods:
-                for draft in (True, False):
-                    r = browser_rate(page, m, a.seconds, draft)
-                    r["client"] = client_rate(url, scale, m, min(a.seconds, 2.0), draft)
-                    r["inproc"] = in_process(viewer, scale, m, min(a.seconds, 2.0), draft)
+                for mode in MODES:
+                    draft, native = mode != "exact", mode == "drafts 1:1"
+                    r = browser_rate(page, m, a.seconds, draft, native)
+                    st = stage if mode == "drafts" else None
+                    r["client"] = client_rate(url, scale, m, min(a.seconds, 2.0), draft, st)
+                    r["inproc"] = in_process(viewer, scale, m, min(a.seconds, 2.0), draft, st)
                     r["jpeg_psnr"] = draft_psnr(viewer, scale, m) if draft else float("inf")
-                    rows.append((m, "drafts" if draft else "exact", r))
-                    print(f"  {m:16s} {rows[-1][1]:6s} {r['rate']:6.1f} updates/s", flush=True)
+                    rows.append((m, mode, r))
+                    print(f"  {m:16s} {mode:10s} {r['rate']:6.1f} updates/s", flush=True)
             head = page.evaluate("window.viewerStats.lastHead")
             assert head["view"]["width"] == SIZE, head["view"]
             ctx.close()
     finally:
         srv.terminate()
     base = {(m, k): r["rate"] for m, k, r in rows}.get(("bilinear", "drafts"))
-    print(f"\n{'method':16s} {'frames':6s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
+    print(f"\n{'method':16s} {'frames':10s} {'updates/s':>9s} {'x bilinear':>10s} {'in->paint med':>13s} {'p90':>6s} "
           f"{'server ms':>9s} {'transit ms':>10s} {'page ms':>7s} {'panes ms':>8s} {'to paint':>8s} {'events/s':>8s} "
           f"{'py-client/s':>11s} {'in-process/s':>12s} {'page/in-proc':>12s} {'draft dB':>8s}")
     for m, k, r in rows:
         rel = r["rate"] / base if base else float("nan")
-        print(f"{m:16s} {k:6s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
+        print(f"{m:16s} {k:10s} {r['rate']:9.1f} {rel:10.2f} {r['lat_med']:11.0f}ms {r['lat_p90']:4.0f}ms "
               f"{r['server_ms']:9.1f} {r['transit_ms']:10.1f} {r['page_ms']:7.1f} {r['panes_ms']:8.1f} "
               f"{r['paint_ms']:8.1f} {r['sends'] / a.seconds:8.0f} "
               f"{r['client']:11.1f} {r['inproc']:12.1f} {r['rate'] / r['inproc']:12.2f} {r['jpeg_psnr']:8.1f}")

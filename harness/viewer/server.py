@@ -9,7 +9,8 @@ for byte what ``correction.correct`` returned.  While the view moves (the
 page marks those requests ``draft``) frames travel as JPEG
 through a draft map (``correction.draft_map``: exact every 4th pixel,
 bilinear between, a quarter of the CPU of the exact map) as JPEG
-(``session.draft_jpeg``, a tenth of the bytes); on two cores the server's
+(``session.draft_jpeg``, a tenth of the bytes), at the size the pane shows
+it where that is smaller (``session.shown_size``); on two cores the server's
 exact map and the browser's share of a raw 3 MB frame held a drag to
 7 updates/s.  Once the view has stayed still for :data:`MEASURE_DELAY` its
 exact frame follows, then its measures.
@@ -30,6 +31,8 @@ import struct
 import threading
 import time
 from pathlib import Path
+
+import cv2
 
 from core.errors import USER_ERRORS, UsageError
 from correction import METHODS, apply_map, build_map, check_output, correct, draft_map, magnification, prepare_image
@@ -98,6 +101,7 @@ class Viewer:
         draft = bool(req.get("draft")) and self.draft_quality > 0
         cached = is_cached(lens, view)
         coarse = draft and not cached           # a view seen before has its exact map already
+        shown = S.shown_size(req.get("stage"), view) if draft else None
         if coarse:
             prepared = prepare_image(img, lens)
             for meth in methods:
@@ -114,8 +118,11 @@ class Viewer:
                 out, _ = correct(img, lens, view, meth)
             outs.append(out)
             px = S.to_wire(out)
+            if shown is not None:     # a draft at the size the pane shows it (the pane's reduction, here)
+                px = cv2.resize(px, shown, interpolation=cv2.INTER_AREA)
             panes.append({"method": meth, "w": int(view.width), "h": int(view.height), "ch": _ch(px),
-                          "buf": len(bufs), **({"fmt": "jpeg"} if draft else {})})
+                          "buf": len(bufs), **({"fmt": "jpeg", "sent": [int(px.shape[1]), int(px.shape[0])]}
+                                               if draft else {})})
             bufs.append(S.draft_jpeg(px, self.draft_quality) if draft else px)
         t_corr = time.perf_counter()
         head = {"type": "frame", "seq": req.get("seq"), "t_input": req.get("t_input"), "frame": frame,

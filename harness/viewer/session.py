@@ -260,6 +260,24 @@ def draft_jpeg(rgb, quality: int = DRAFT_QUALITY) -> np.ndarray:
     return buf.reshape(-1)
 
 
+def shown_size(stage, view):
+    """The size (px) a draft of ``view`` is sent at: the page's ``stage`` ``[width, height]`` (device px
+    the pane offers) where it shows the view reduced by more than 10 %, as the pane would show it; None
+    (full size) otherwise.  The frame is still computed at full size: only the picture sent is smaller.
+    """
+    if stage is None:
+        return None
+    try:
+        sw, sh = (float(v) for v in stage)
+    except (TypeError, ValueError):
+        raise UsageError(f"stage must be [width, height] in pixels, got {stage!r}") from None
+    if not (math.isfinite(sw) and math.isfinite(sh) and sw > 0 and sh > 0):
+        raise UsageError(f"stage must be [width, height] in pixels, got {stage!r}")
+    w, h = view.size
+    k = min(sw / w, sh / h)
+    return None if k >= 0.9 else (max(1, round(w * k)), max(1, round(h * k)))
+
+
 def source_display(img, side: int = SOURCE_DISPLAY_SIDE):
     """``(rgb, factor)``: the fisheye frame for the page (:func:`to_wire`), at most ``side`` px
     (factor = display / source)."""
@@ -515,5 +533,5 @@ def uncertainty_overlay(lens, unc: dict | None) -> dict | None:
 
 
 __all__ = ["Source", "view_of", "aim_at", "view_kwargs", "correct_args", "measures", "pan_flicker", "pan_views_facing",
-           "heat_overlay", "draft_jpeg", "footprint", "image_circle", "load_uncertainty", "uncertainty_overlay", "METHODS",
+           "heat_overlay", "draft_jpeg", "shown_size", "footprint", "image_circle", "load_uncertainty", "uncertainty_overlay", "METHODS",
            "KINDS", "MAX_SIDE", "SCALE_RANGE"]

@@ -162,15 +162,20 @@ function decodeJpeg(buf, off, len) {
                            {colorSpaceConversion: "none", premultiplyAlpha: "none"});
 }
 
-function putBitmap(canvas, bmp, w, h) {
+function putBitmap(canvas, bmp) {
+  // a draft's canvas is the size it was sent at (its page shows it at the view's size)
+  const w = bmp.width, h = bmp.height;
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   canvas.getContext("2d").drawImage(bmp, 0, 0);
   bmp.close();
 }
 
 function moving() {
-  // the flag of a request made while the view moves: the server answers it with a draft, then exact once still
-  return {draft: Boolean(state.drafts)};
+  // the flag of a request made while the view moves: the server answers it with a draft, then exact once
+  // still; the draft at the size the pane shows it (device px the pane offers), unless "1:1 pixels"
+  if (!state.drafts) return {draft: false};
+  const st = $("outStage"), dpr = window.devicePixelRatio || 1;
+  return $("native").checked ? {draft: true} : {draft: true, stage: [st.clientWidth * dpr, st.clientHeight * dpr]};
 }
 
 function fit(stage, frame, w, h, native) {
@@ -222,7 +227,7 @@ function drawFrame(data, head, at, dec, tRecv) {
   head.panes.forEach((p, i) => {
     const canvas = i ? B : $("outA");
     if (p.fmt !== "jpeg") put(canvas, data, at(p.buf), p.w, p.h, p.ch);
-    else if (dec.bitmaps[i]) putBitmap(canvas, dec.bitmaps[i], p.w, p.h);
+    else if (dec.bitmaps[i]) putBitmap(canvas, dec.bitmaps[i]);
   });
   B.hidden = head.panes.length < 2;
   $("heatCanvas").hidden = !head.heat;
@@ -352,7 +357,7 @@ function degPerPx() {
   // the view's own angular step at its centre, as the server reports the view (UI scale only)
   if (!lastView) return 0.1;
   const fov = lastView.fov_deg !== undefined ? lastView.fov_deg : 90;
-  return fov / lastView.width * ($("outA").width / $("outFrame").clientWidth);
+  return fov / $("outFrame").clientWidth;     // the view's width in CSS px (a draft's canvas may be smaller)
 }
 $("outStage").addEventListener("pointerdown", (e) => {
   drag = {x: e.clientX, y: e.clientY};
@@ -430,7 +435,7 @@ function advance() {
 }
 function refit() {
   if (!lastView) return;
-  fit($("outStage"), $("outFrame"), $("outA").width, $("outA").height, $("native").checked);
+  fit($("outStage"), $("outFrame"), lastView.width, lastView.height, $("native").checked);
   fit($("srcStage"), $("srcFrame"), $("src").width, $("src").height, false);
   drawSource();
 }
