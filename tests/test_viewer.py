@@ -206,6 +206,31 @@ def test_draft_frames_are_the_draft_map_in_jpeg(scene):
     assert not head["draft"] and bufs[0].ndim == 3
 
 
+def test_a_draft_is_sent_at_the_size_the_pane_shows_it(scene):
+    """A pane that shows the view reduced (the page's ``stage``, device px) gets the draft at that size, the
+    picture the full-size frame reduced (INTER_AREA); a pane that shows it at 90 % or more, or 1:1, full
+    size; a stage that is not two positive numbers is one line."""
+    from harness.viewer import server as V
+
+    d, lens, img = scene
+    v = V.Viewer(lens, S.Source(str(d / "fish.png"), lens))
+    req = {"scale": 2.0, "fov": 40.0, "yaw": 20.0, "method": "bilinear", "draft": True}
+    view = S.view_of(lens, req)[0]
+    w, h = view.size
+    head, bufs, _ = v.render(dict(req, stage=[w / 2, 4 * h]), None)
+    pane = head["panes"][0]
+    assert pane["sent"] == [round(w / 2), round(h / 2)] and (pane["w"], pane["h"]) == (w, h)
+    shown = cv2.cvtColor(cv2.imdecode(bufs[pane["buf"]], cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    full = S.to_wire(correct(img, lens, view, "bilinear")[0])
+    reduced = cv2.resize(full, tuple(pane["sent"]), interpolation=cv2.INTER_AREA)
+    assert shown.shape[:2] == (round(h / 2), round(w / 2)) and psnr(shown / 255.0, reduced / 255.0) >= 28.0
+    for stage in ([0.95 * w, 0.95 * h], None):
+        assert v.render(dict(req, stage=stage), None)[0]["panes"][0]["sent"] == [w, h]
+    for bad in (["a", 3], [0, 10], [10], 5):
+        with pytest.raises(UsageError, match="stage must be"):
+            S.shown_size(bad, view)
+
+
 # -- the browser ----------------------------------------------------------------------------------------
 def _browser_or_skip():
     missing = []
