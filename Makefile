@@ -36,7 +36,7 @@ run: setup
 	$(VPY) -m harness run --suite default --out $(OUT) --jobs 2
 
 test: setup
-	$(VPY) -m pytest -q
+	$(VPY) -m pytest -q -n 2
 	$(VPY) -m harness check --suite ci --jobs 2 --no-progress
 
 test-slow: setup

@@ -146,7 +146,7 @@ def _held(tmp_path, owner, lease):
 @pytest.mark.parametrize("owner", [
     f"{socket.gethostname()}:{os.getpid()}:0ld70ken",   # this very process, another token (pids repeat)
     f"{socket.gethostname()}:{os.getpid()}",            # the first schema's owner, pid now this process
-])
+], ids=["another-token", "first-schema"])   # not the pid: every collecting process names the tests alike
 def test_a_row_of_this_pid_under_another_owner_is_taken_at_once(tmp_path, owner):
     s, hs = _held(tmp_path, owner, time.time() + 3600)
     assert sorted(s.claim(hs)) == sorted(hs)
