@@ -12,6 +12,8 @@
   orthogonal to every pole of the family (:func:`vanishing_directions`);
   ``asin(|v_a . v_b|)`` is the residual of their orthogonality
   (:func:`orthogonality_residuals`).
+* :func:`cross`: the cross product of rows (``np.cross``'s arithmetic without its overhead,
+  which dominated the fit's many small calls).
 * Angles: :func:`ray_angle` between unit rays, :func:`field_angle` from the
   axis, :func:`disc_grid` (pixels inside an image circle), :data:`ARCMIN` (radians ->
   arcminutes), :func:`rms_arcmin`.
@@ -25,6 +27,27 @@ import math
 import numpy as np
 
 ARCMIN = 60.0 * 180.0 / np.pi  #: radians -> arcminutes
+
+
+def cross(a, b, axis=-1):
+    """Cross product of 3-vectors along ``axis`` (-1 or a non-negative axis) of ``a`` and ``b``, broadcast.
+
+    The same products and differences as ``np.cross`` (the results are bitwise equal) without its axis
+    shuffling and checks, which cost 30 us a call on the fit's small arrays.
+    """
+    a, b = np.asarray(a), np.asarray(b)
+    if axis == -1:
+        def at(x, i):
+            return x[..., i]
+    else:
+        def at(x, i):
+            return x[(slice(None),) * axis + (i,)]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), np.result_type(a, b))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        o = at(out, i)
+        np.multiply(at(a, j), at(b, k), out=o)
+        o -= at(a, k) * at(b, j)
+    return out
 
 
 def rotation(axis, angle) -> np.ndarray:
@@ -190,9 +213,9 @@ def perpendicular_basis(v):
     """Two unit vectors ``(b1, b2)`` spanning the plane orthogonal to each row of ``v``."""
     v = np.asarray(v, float)
     helper = np.where(np.abs(v[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
-    b1 = np.cross(v, helper)
+    b1 = cross(v, helper)
     b1 /= np.linalg.norm(b1, axis=1, keepdims=True)
-    b2 = np.cross(v, b1)
+    b2 = cross(v, b1)
     return b1, b2
 
 
@@ -221,7 +244,7 @@ def nearest_rotation(V):
 
 def ray_angle(a, b):
     """Angle (rad) between rows of unit vectors ``a`` and ``b`` (robust near 0 and pi)."""
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+    return np.arctan2(np.linalg.norm(cross(a, b), axis=1), np.sum(a * b, axis=1))
 
 
 def best_rotation(src, dst):

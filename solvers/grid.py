@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from core.geometry import valley_map
+from core.geometry import cross, valley_map
 
 #: minimal inner-corner pattern sizes tried (``CALIB_CB_LARGER`` lets a detection grow past them)
 DETECT_SIZES = ((9, 6), (7, 5), (5, 4))
@@ -200,9 +200,9 @@ def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS, a
 def _tangent_basis(r):
     """Two unit vectors orthogonal to each ray (rows of ``r``) and to each other."""
     a = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
-    e1 = np.cross(r, a)
+    e1 = cross(r, a)
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    return e1, np.cross(r, e1)
+    return e1, cross(r, e1)
 
 
 def _rotvec(w):
@@ -230,7 +230,7 @@ def _dlt_pose(rays, ij):
         H = -H
     lam = 2.0 / (np.linalg.norm(H[:, 0]) + np.linalg.norm(H[:, 1]))
     r1, r2, t = lam * H[:, 0], lam * H[:, 1], lam * H[:, 2]
-    U, _, Vt = np.linalg.svd(np.column_stack([r1, r2, np.cross(r1, r2)]))
+    U, _, Vt = np.linalg.svd(np.column_stack([r1, r2, cross(r1, r2)]))
     R = U @ Vt
     if np.linalg.det(R) < 0:
         R = U @ np.diag([1, 1, -1]) @ Vt
@@ -270,7 +270,7 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
         ep = np.einsum("nki,ni->nk", E, p)
         D = (E - (ep / rp[:, None])[:, :, None] * rays[:, None, :]) / rp[:, None, None] * w[:, None, None]
         # d res / d omega (R <- exp(omega) R moves p by omega x (p - t)): (p - t) x D
-        J = np.concatenate([np.cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
+        J = np.concatenate([cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
         A = J.T @ J
         g = J.T @ res.reshape(-1)
         delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), g)
@@ -316,7 +316,7 @@ def _scale_of(r, ok, n, step):
     ``(rays, ok, scale, rays one step along x, along y)`` of the corners."""
     r0, ru, rv = r[:n], r[n:2 * n], r[2 * n:]
     ok0, oku, okv = ok[:n], ok[n:2 * n], ok[2 * n:]
-    s = np.sqrt(np.linalg.norm(np.cross(ru - r0, rv - r0), axis=1)) / step
+    s = np.sqrt(np.linalg.norm(cross(ru - r0, rv - r0), axis=1)) / step
     good = ok0 & oku & okv & np.isfinite(s) & (s > 0)
     fill = float(np.median(s[good])) if np.any(good) else 1.0
     return r0, ok0, np.where(good, s, fill), ru, rv
@@ -382,7 +382,7 @@ def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
     ds = np.zeros((n, T))
     if pixel:
         a, c = ru - r, rv - r
-        cr = np.cross(a, c)
+        cr = cross(a, c)
         ncr = np.linalg.norm(cr, axis=1)
         dcr = _cross_t(du - d0, c[:, :, None]) + _cross_t(a[:, :, None], dv - d0)
         good = np.isfinite(ncr) & (ncr > 0)
@@ -392,7 +392,7 @@ def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
     rp = np.einsum("ni,ni->n", r, p)
     e1, e2 = _tangent_basis(r)
     ax = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
-    nc = np.linalg.norm(np.cross(r, ax), axis=1)
+    nc = np.linalg.norm(cross(r, ax), axis=1)
     dc = _cross_t(d0, ax[:, :, None])
     de1 = (dc - e1[:, :, None] * np.einsum("ni,nit->nt", e1, dc)[:, None, :]) / nc[:, None, None]
     de2 = _cross_t(d0, e1[:, :, None]) + _cross_t(r[:, :, None], de1)
@@ -405,7 +405,7 @@ def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
           - (ep / rp[:, None] ** 2)[:, :, None] * drp[:, None, :]) * w[:, None, None] \
         - res[:, :, None] * (ds / s[:, None])[:, None, :]
     G = (E - (ep / rp[:, None])[:, :, None] * r[:, None, :]) / rp[:, None, None] * w[:, None, None]
-    Jp = np.concatenate([np.cross((p - t)[:, None, :], G), G], 2).reshape(-1, 6)
+    Jp = np.concatenate([cross((p - t)[:, None, :], G), G], 2).reshape(-1, 6)
     Jx = dx.reshape(-1, T)
     A = Jp.T @ Jp
     Jx = Jx - Jp @ np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), Jp.T @ Jx)
@@ -414,7 +414,7 @@ def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
 
 def _cross_t(a, b):
     """Cross product along axis 1 of arrays ``(n, 3, T)`` (either may have ``T = 1``)."""
-    return np.moveaxis(np.cross(np.moveaxis(a, 1, -1), np.moveaxis(b, 1, -1)), -1, 1)
+    return cross(a, b, axis=1)
 
 
 def grid_chi2(lens, boards, inflate=1.0):

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from core.geometry import perpendicular_basis
+from core.geometry import cross, perpendicular_basis
 from core.lens.base import tangent_basis
 
 #: relative step of the central differences of the model's ray formula (:func:`ray_tangents`)
@@ -131,13 +131,11 @@ def poles_through_tangent(S, dS, v, dv):
     """Value ``(C, 3)`` and tangent ``(C, 3, T)`` of :func:`core.geometry.poles_through` (``S``, ``v`` and theirs)."""
     b1, b2 = perpendicular_basis(v)
     helper = np.where(np.abs(v[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
-    c = np.cross(v, helper)
-    dc = np.cross(np.moveaxis(dv, -1, 1), helper[:, None, :])  # (C, T, 3)
-    dc = np.moveaxis(dc, 1, -1)
+    c = cross(v, helper)
+    dc = cross(dv, helper[:, :, None], axis=1)  # (C, 3, T)
     nc = np.linalg.norm(c, axis=1)
     db1 = (dc - b1[:, :, None] * np.einsum("ci,cit->ct", b1, dc)[:, None, :]) / nc[:, None, None]
-    db2 = (np.moveaxis(np.cross(np.moveaxis(dv, -1, 1), b1[:, None, :]), 1, -1)
-           + np.moveaxis(np.cross(v[:, None, :], np.moveaxis(db1, -1, 1)), 1, -1))
+    db2 = cross(dv, b1[:, :, None], axis=1) + cross(v[:, :, None], db1, axis=1)
     B = np.stack([b1, b2], 2)  # (C, 3, 2)
     dB = np.stack([db1, db2], 2)  # (C, 3, 2, T)
     A = np.einsum("cia,cij,cjb->cab", B, S, B)
@@ -164,7 +162,7 @@ def rotvec_derivatives(q):
         return np.stack([Ei + 0.5 * (Ei @ Kq + Kq @ Ei) for Ei in E])
     R = np.eye(3) + math.sin(th) / th * Kq + (1 - math.cos(th)) / th ** 2 * (Kq @ Kq)
     IR = np.eye(3) - R
-    return np.stack([(q[i] * Kq + _skew(np.cross(q, IR[:, i]))) @ R / th ** 2 for i in range(3)])
+    return np.stack([(q[i] * Kq + _skew(cross(q, IR[:, i]))) @ R / th ** 2 for i in range(3)])
 
 
 def _skew(w):

@@ -223,7 +223,7 @@ def structure_pairs(curves, diagnostics):
     return pairs, out
 
 def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, inflate=1.0, family=None,
-                 max_points=VALLEY_FAMILY_POINTS, boards=None):
+                 max_points=VALLEY_FAMILY_POINTS, boards=None, structure=False):
     """How far along the valley ``diag(a, a, 1)`` (:func:`core.geometry.valley_map`) the data let the lens move.
 
     The one degeneracy of straightness is global and curved, so no local
@@ -252,7 +252,10 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         ``valley_px_2sigma`` and ``valley_arcmin_2sigma`` (mean pixel and
         angular displacement of the rays inside the image circle and the
         frame at the interval's farther end), ``valley_px_by_theta`` (that
-        pixel displacement per field-angle bin, :func:`by_theta`).
+        pixel displacement per field-angle bin, :func:`by_theta`); with
+        ``structure``, ``structure_open``: ``a_range_open`` of the same probe
+        without ``family`` and ``prior`` (the structure's and boards' own view of
+        the valley), from the same evaluations of their terms.
     """
     cs, d, idx, ids, pts = _curve_rays(lens, curves, diagnostics)
     n_c = len(ids)
@@ -260,39 +263,22 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
     miss = None if family is None else family_miss(lens, family, pts, d, diagnostics, max_points)
-    grid = grid_chi2(lens, boards, inflate) if boards else None
+    boards_at = _Memo(grid_chi2(lens, boards, inflate) if boards else None)
+    pairs_at = _Memo(_pairs_chi2(d, idx, n_c, fams, pairs, inflate) if pairs else None)
 
-    def chi2(a):
-        c = 0.0 if miss is None else miss(a)
-        if grid is not None:
-            c += grid(a)
-        if pairs:
-            labels = sorted({f for p in pairs for f in p})
-            v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)
-            k = {f: i for i, f in enumerate(labels)}
-            dots = np.array([v[k[f]] @ v[k[g]] for f, g in pairs])
-            var = np.array([sig[k[f]] ** 2 + sig[k[g]] ** 2 for f, g in pairs])
-            c += float(np.sum(np.arcsin(np.clip(dots, -1, 1)) ** 2 / np.maximum(var, 1e-30))) / float(inflate)
-        if prior is not None and rim is not None:
+    def chi2(a, alone=False):
+        """The valley's charge at ``a``; ``alone``: the structure's and the boards' terms only."""
+        c = 0.0 if miss is None or alone else miss(a)
+        c = boards_at.add(c, a)
+        c = pairs_at.add(c, a)
+        if prior is not None and rim is not None and not alone:
             t = math.atan2(a * math.sin(math.radians(rim)), math.cos(math.radians(rim)))
             c += ((math.degrees(t) - prior[0]) / prior[1]) ** 2
         return c
 
     c0 = chi2(1.0)
-
-    def end(direction):
-        """The farthest admissible ``a`` from 1 towards the grid's ``direction`` end, and whether it is the edge."""
-        grid = a_values[a_values > 1.0] if direction > 0 else a_values[a_values < 1.0][::-1]
-        inside = 1.0
-        for a in grid:  # walk out until the chi-square rises past the bound, then find the crossing (log a)
-            if chi2(a) - c0 > VALLEY_CHI2:
-                return math.exp(_crossing(lambda t: chi2(math.exp(t)) - c0 - VALLEY_CHI2,
-                                          math.log(inside), math.log(a))), False
-            inside = a
-        return inside, True
-
-    a_lo, open_lo = end(-1)
-    a_hi, open_hi = end(+1)
+    a_lo, open_lo = _valley_end(chi2, c0, a_values, -1)
+    a_hi, open_hi = _valley_end(chi2, c0, a_values, +1)
     g = _frame_grid(lens, 48)
     r, rok = lens.unproject(g)
     g, r = g[rok], r[rok]
@@ -304,8 +290,65 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
             if float(np.mean(moved)) >= worst_px:
                 worst_px, profile = float(np.mean(moved)), by_theta(field_angle(r[qok]), moved)
             worst_am = max(worst_am, float(np.mean(ray_angle(r[qok], valley_map(r[qok], a))) * ARCMIN))
-    return {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
-            "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am, "valley_px_by_theta": profile}
+    out = {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
+           "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am, "valley_px_by_theta": profile}
+    if structure:
+        def alone(a):
+            return chi2(a, alone=True)
+        s0 = alone(1.0)
+        out["structure_open"] = bool(_reaches_edge(alone, s0, a_values, -1) or _reaches_edge(alone, s0, a_values, +1))
+    return out
+
+
+class _Memo:
+    """A term ``a -> chi2`` (or None: no term) evaluated once per ``a``; :meth:`add` adds it to a sum."""
+
+    def __init__(self, fn):
+        self.fn, self.seen = fn, {}
+
+    def add(self, c, a):
+        if self.fn is None:
+            return c
+        if a not in self.seen:
+            self.seen[a] = self.fn(a)
+        return c + self.seen[a]
+
+
+def _pairs_chi2(d, idx, n_c, fams, pairs, inflate):
+    """The structure's term of the valley: the orthogonality of its pairs of free vanishing directions
+    from the rays ``d`` mapped to ``a``, in their standard errors, divided by ``inflate``."""
+    labels = sorted({f for p in pairs for f in p})
+    k = {f: i for i, f in enumerate(labels)}
+
+    def chi2(a):
+        v, sig, _ = family_directions(valley_map(d, a), idx, n_c, fams, labels)
+        dots = np.array([v[k[f]] @ v[k[g]] for f, g in pairs])
+        var = np.array([sig[k[f]] ** 2 + sig[k[g]] ** 2 for f, g in pairs])
+        return float(np.sum(np.arcsin(np.clip(dots, -1, 1)) ** 2 / np.maximum(var, 1e-30))) / float(inflate)
+
+    return chi2
+
+
+def _outward(a_values, direction):
+    """The grid's values of ``a`` beyond 1 towards its ``direction`` end, nearest first."""
+    return a_values[a_values > 1.0] if direction > 0 else a_values[a_values < 1.0][::-1]
+
+
+def _valley_end(chi2, c0, a_values, direction):
+    """The farthest admissible ``a`` from 1 towards the grid's ``direction`` end, and whether it is the edge:
+    walk out until the chi-square rises past the bound, then find the crossing (in log a)."""
+    inside = 1.0
+    for a in _outward(a_values, direction):
+        if chi2(a) - c0 > VALLEY_CHI2:
+            return math.exp(_crossing(lambda t: chi2(math.exp(t)) - c0 - VALLEY_CHI2,
+                                      math.log(inside), math.log(a))), False
+        inside = a
+    return inside, True
+
+
+def _reaches_edge(chi2, c0, a_values, direction):
+    """Whether :func:`_valley_end` would reach the grid's edge (no crossing needed to know)."""
+    return all(chi2(a) - c0 <= VALLEY_CHI2 for a in _outward(a_values, direction))
 
 def _crossing(f, inside, outside, rel=2.0 ** -12):
     """The end of ``[inside, outside]`` where ``f`` (<= 0 at ``inside``, > 0 at ``outside``) crosses zero, to

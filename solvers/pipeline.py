@@ -664,10 +664,12 @@ def _measure(job, res, fitted, family=None):
     F = residual_correlation(res.lens, fitted, res.diagnostics)
     o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=job.sc)
     o.update(residual_correlation=F, circle_centre_sigma_px=job.sc)
-    o.update(valley_probe(res.lens, fitted, res.diagnostics, job.prior, inflate=F, family=family, boards=job.boards))
-    if family is not None:  # the structure's own view of the valley, whatever the family and the prior
-        o["structure_valley_open"] = bool(valley_probe(res.lens, fitted, res.diagnostics, None,
-                                                       inflate=F, boards=job.boards)["a_range_open"])
+    # with a family, also the structure's own view of the valley, whatever the family and the prior
+    v = valley_probe(res.lens, fitted, res.diagnostics, job.prior, inflate=F, family=family, boards=job.boards,
+                     structure=family is not None)
+    if family is not None:
+        v["structure_valley_open"] = v.pop("structure_open")
+    o.update(v)
     return o
 
 

@@ -8,7 +8,8 @@ import pytest
 
 from core import lens
 from core.errors import UsageError
-from solvers import pipeline
+from core.geometry import cross
+from solvers import observability, pipeline, registry
 from solvers.curves import CurveSet
 from solvers.fit import fit_curves
 from solvers.observability import _crossing, lens_disagreement
@@ -68,6 +69,34 @@ def test_the_valley_end_by_brent_is_the_bisection_end():
     assert abs(got - root) <= 0.1 * 2.0 ** -12 and abs(got - lo) <= 0.1 * 2.0 ** -11
     got = _crossing(lambda t: f(-t), 0.0, -0.1)  # towards smaller a
     assert abs(got + root) <= 0.1 * 2.0 ** -12
+
+
+def test_cross_is_numpys_cross_bit_for_bit():
+    rng = np.random.default_rng(0)
+    for sa, sb in [((50, 3), (50, 3)), ((50, 3), (1, 3)), ((7, 1, 3), (7, 2, 3)), ((3,), (3,)), ((4, 3), (3,))]:
+        a, b = rng.normal(size=sa), rng.normal(size=sb)
+        assert np.array_equal(cross(a, b), np.cross(a, b))
+    a, b = rng.normal(size=(9, 3, 5)), rng.normal(size=(9, 3, 1))  # along axis 1, a trailing tangent axis
+    want = np.moveaxis(np.cross(np.moveaxis(a, 1, -1), np.moveaxis(b, 1, -1)), -1, 1)
+    assert np.array_equal(cross(a, b, axis=1), want) and np.array_equal(cross(b, a, axis=1), -want)
+
+
+@pytest.mark.parametrize("rotation", [(0.0, 0.0, 0.0), (17.0, -23.0, 11.0)])
+def test_the_structures_own_valley_is_the_probe_without_family_and_prior(rotation):
+    """One probe gives both views (it once ran twice): the structure's openness equals that of the probe
+    without a family and a prior, and the family's probe is unchanged.  On a grid of a within 8 %: seen
+    along its axes the structure alone reaches the grid's edge (measured a in [0.86, 1.46] on the full grid)
+    while the one-parameter family closes the valley; rotated, the structure closes it too."""
+    m = lens.preset("equisolid", (256, 256), 185.0)
+    cs = from_truth(synthetic_room(m, rotation_deg=rotation), sigma_px=0.1, seed=0)
+    r = registry.solve("equisolid+manhattan", curves=cs, max_points_per_curve=60)
+    grid = np.geomspace(0.92, 1.0 / 0.92, 9)
+    kw = {"family": "equisolid", "prior": (92.5, 1.0), "a_values": grid}
+    both = observability.valley_probe(r.lens, cs, r.diagnostics, structure=True, **kw)
+    alone = observability.valley_probe(r.lens, cs, r.diagnostics, a_values=grid)
+    assert both.pop("structure_open") == alone["a_range_open"] == (rotation == (0.0, 0.0, 0.0))
+    assert both == observability.valley_probe(r.lens, cs, r.diagnostics, **kw)
+    assert not both["a_range_open"]
 
 
 def test_the_last_structure_round_chooses_for_the_families_as_they_are(monkeypatch):

@@ -43,6 +43,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from core.geometry import cross
+
 
 class LensSpecError(ValueError):
     """An invalid lens specification (the message is one line)."""
@@ -193,9 +195,9 @@ def azimuth(d):
 def tangent_basis(d):
     """Two unit vectors ``(N, 3, 2)`` spanning the tangent plane of the unit sphere at ``d``."""
     a = np.where(np.abs(d[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-    e1 = np.cross(d, a)
+    e1 = cross(d, a)
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(d, e1)
+    e2 = cross(d, e1)
     return np.stack([e1, e2], 2)
 
 
