@@ -427,10 +427,11 @@ class _Problem:
         m = self.model_of(x)
         C, N = pk.n_curves, len(pk.u)
         if tangents:  # the rays and their derivatives, of the points, the middle points' neighbours and the
-            mid = pk.mid  # rim at once
+            mid = pk.mid  # rim (where it is pinned: past a member's reach it costs differences) at once
+            rim_u, rim_v = (self.rim_u, self.rim_v) if self.fov_deg is not None else ((), ())
             D, every, ok_all = ray_tangents(self.model_of, x, (self.nm, self.nc, self.R),
-                                            np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], self.rim_u]),
-                                            np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, self.rim_v]),
+                                            np.concatenate([pk.u, pk.u[mid] + SCALE_STEP_PX, pk.u[mid], rim_u]),
+                                            np.concatenate([pk.v, pk.v[mid], pk.v[mid] + SCALE_STEP_PX, rim_v]),
                                             with_rays=True)
             dR, dRu, dRv, dRim = D[:N], D[N:N + C], D[N + C:N + 2 * C], D[N + 2 * C:]
             rays, ok = every[:N], ok_all[:N]
