@@ -61,7 +61,7 @@ def ray_tangents(model_of, x, layout, u, v, with_rays=False):
                 px, Jd, Jq = m._project_jacobian(d)
                 B = tangent_basis(d)
                 G = -_bmm(B, _inv2(_bmm(Jd, B)))
-                D[:, :, :nm] = np.einsum("nij,njk->nik", G, Jq * m.vector_scales(R))
+                D[:, :, :nm] = G @ (Jq * m.vector_scales(R))  # matmul: 3x einsum here
                 if nc:
                     D[:, :, nm:nm + 2] = G * R
                 bad = ~(np.all(np.isfinite(D), axis=(1, 2)) & (np.hypot(px[:, 0] - u, px[:, 1] - v) < 1e-6))
