@@ -449,7 +449,9 @@ def test_dask_isolates_a_crash_and_times_out_a_hang(tmp_path):
     assert r.returncode == 1, r.stderr[-3000:]
     rows = db_rows(out)
     failed = {k: e for k, (s, e, _) in rows.items() if s == "failed"}
-    assert set(failed) == {"room/equidistant/tangent", "room/equidistant/robust"}
+    assert set(failed) == {"room/equidistant/tangent", "room/equidistant/robust"}, failed
+    # its neighbours, failed with it when its worker died, were run again alone and are ok
     assert "KilledWorker" in failed["room/equidistant/tangent"]
+    assert failed["room/equidistant/tangent"].endswith("(also when run alone)")
     assert failed["room/equidistant/robust"].startswith("timeout: the task ran past its limit of 5 s")
     assert sum(s == "ok" for s, _, _ in rows.values()) == 6

@@ -293,8 +293,12 @@ def _run_dask(store, configs, todo, jobs, threads, cache_dir, scheduler, done, r
         except (OSError, TimeoutError) as e:
             raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     else:
-        cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+        import dask
+        # a task whose worker dies is failed at once (dask would try it on three more workers, each death
+        # failing its neighbours too): it is run again alone below, which is the retry that tells crashes apart
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     held = []
     try:
@@ -307,6 +311,7 @@ def _run_dask(store, configs, todo, jobs, threads, cache_dir, scheduler, done, r
             for h in got:
                 futs[client.submit(_call_limited, configs[h], timeout, key=f"task-{h}-{time.time_ns()}",
                                    pure=False)] = h
+        killed = []
         while futs:
             try:
                 fin, _ = wait(list(futs), timeout=POLL_S, return_when="FIRST_COMPLETED")
@@ -317,8 +322,21 @@ def _run_dask(store, configs, todo, jobs, threads, cache_dir, scheduler, done, r
                 try:
                     res = f.result()
                 except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: this task alone
+                    if type(e).__name__ == "KilledWorker":
+                        killed.append(h)
+                        continue
                     res = (None, f"dask task error: {type(e).__name__}: {e}", 0.0)
                 done(h, res)
+        # a dying worker takes every task it held with it: each is run again alone, so that only a task's own
+        # crash fails it (a neighbour of a crashing task is not failed for being scheduled beside it)
+        for h in killed:
+            f = client.submit(_call_limited, configs[h], timeout, key=f"task-{h}-{time.time_ns()}", pure=False)
+            wait([f])
+            try:
+                res = f.result()
+            except Exception as e:  # noqa: BLE001 - its own crash this time
+                res = (None, f"dask task error: {type(e).__name__}: {e} (also when run alone)", 0.0)
+            done(h, res)
     finally:
         client.close()
         if cluster is not None:
