@@ -242,9 +242,11 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
 
     Minimises ``sum_k |tan-plane offset of R (i, j, 0) + t from ray k| / scale_k``
     (``scale_k`` rad per px at the corner: the residual in pixels) by
-    Gauss-Newton from :func:`_dlt_pose` (or from ``start``, a pose ``(R, t)``
-    near the answer: the previous evaluation's), to convergence (a smooth
-    function of the rays, as the fit's finite differences need).
+    Newton's method (the exact Hessian, :func:`_pose_hessian`, where it is
+    positive definite, else Gauss-Newton's) from :func:`_dlt_pose` (or from
+    ``start``, a pose ``(R, t)`` near the answer: the previous evaluation's),
+    with a halving line search, to convergence (a smooth function of the rays,
+    as the fit's finite differences need).
 
     Returns
     -------
@@ -271,7 +273,7 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
         D = (E - (ep / rp[:, None])[:, :, None] * rays[:, None, :]) / rp[:, None, None] * w[:, None, None]
         # d res / d omega (R <- exp(omega) R moves p by omega x (p - t)): (p - t) x D
         J = np.concatenate([cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
-        A = J.T @ J
+        A = _pose_hessian(rays, E, w, p - t, rp, ep, res, D, J)
         g = J.T @ res.reshape(-1)
         delta = -np.linalg.solve(A + 1e-12 * np.trace(A) * np.eye(6), g)
         if np.linalg.norm(delta) <= 1e-13 * (1 + np.linalg.norm(t)):
@@ -295,6 +297,41 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
         if done:
             break
     return R, t, res
+
+
+def _pose_hessian(rays, E, w, q, rp, ep, res, D, J):
+    """Half the Hessian of a board's sum of squares by its pose step ``(omega, tau)`` (``R <- exp(omega) R``,
+    ``t <- t + tau``): ``J^T J`` plus the residuals times their second derivatives, or ``J^T J`` alone
+    (Gauss-Newton) where that sum is not positive definite.
+
+    The second derivatives: of ``res = w (e . p) / (r . p)`` by the corner ``p``,
+    ``w (2 (e . p) r r^T / (r . p)^3 - (e r^T + r e^T) / (r . p)^2)``, through ``dp = [-q]_x omega + tau``
+    (``q = p - t``); and of ``p`` by ``omega``, ``(e_i q_j + e_j q_i) / 2 - delta_ij q`` (the exponential's
+    second-order term).  Gauss-Newton alone converges only linearly here, where the board's distance is
+    weakly determined (a sixth of the error left per step on the urban photos' board); Newton's in a few.
+    """
+    A = J.T @ J
+    u = np.einsum("nk,n,nki->ni", res, w, E)
+    beta = np.einsum("nk,n,nk->n", res, w, ep)
+    M = (2.0 * (beta / rp ** 3)[:, None, None] * rays[:, :, None] * rays[:, None, :]
+         - (u[:, :, None] * rays[:, None, :] + rays[:, :, None] * u[:, None, :]) / (rp ** 2)[:, None, None])
+    Qx = np.zeros(q.shape + (3,))  # [-q]_x
+    Qx[:, 0, 1], Qx[:, 0, 2], Qx[:, 1, 2] = q[:, 2], -q[:, 1], q[:, 0]
+    Qx[:, 1, 0], Qx[:, 2, 0], Qx[:, 2, 1] = -q[:, 2], q[:, 1], -q[:, 0]
+    MQ = M @ Qx
+    S = np.zeros((6, 6))
+    S[:3, :3] = np.einsum("nji,njk->ik", Qx, MQ)
+    S[:3, 3:] = np.einsum("nji,njk->ik", Qx, M)
+    S[3:, :3] = S[:3, 3:].T
+    S[3:, 3:] = M.sum(0)
+    g = np.einsum("nk,nki->ni", res, D)
+    S[:3, :3] += 0.5 * (g.T @ q + q.T @ g) - float(np.sum(g * q)) * np.eye(3)
+    H = A + S
+    try:
+        np.linalg.cholesky(H)
+    except np.linalg.LinAlgError:
+        return A
+    return H
 
 
 def corner_scale(rays_at, corners, step=SCALE_STEP_PX):

@@ -161,3 +161,52 @@ def test_corner_asymmetry_tells_x_junctions_from_border_corners_and_points_off_t
     # the prediction (4 / pi) d / r at the smaller radius (0.51): within a factor 1.6 (blur, perspective)
     pred = 4.0 / np.pi * 0.1 / min(ASYMMETRY_RADII)
     assert pred / 1.6 < np.median(em) < 1.6 * pred
+
+
+def _noisy_board_rays(sigma_rad=3e-3, seed=5):
+    """The test board's corner rays with noise (large, so that the residuals' second-order term matters)."""
+    X = _corners_world(_lattice())
+    d = X / np.linalg.norm(X, axis=1, keepdims=True) + np.random.default_rng(seed).normal(0.0, sigma_rad, X.shape)
+    return d / np.linalg.norm(d, axis=1, keepdims=True), _lattice(), np.full(len(X), 2e-3)
+
+
+def test_the_pose_hessian_is_the_sum_of_squares_second_derivative():
+    """grid._pose_hessian against central differences of the sum of squares under the step
+    ``R <- exp(omega) R, t <- t + tau`` (relative 1e-6), at a pose off the optimum."""
+    from solvers import grid as G
+    rays, ij, scale = _noisy_board_rays()
+    R, t, _ = G.fit_pose(rays, ij, scale)
+    R, t = G._rotvec(np.array([0.02, -0.01, 0.03])) @ R, t + np.array([0.01, -0.02, 0.05])
+    X, w = np.column_stack([ij, np.zeros(len(ij))]), 1.0 / scale
+    e1, e2 = G._tangent_basis(rays)
+    E = np.stack([e1, e2], 1)
+
+    def half_cost(step):
+        p = X @ (G._rotvec(step[:3]) @ R).T + t + step[3:]
+        res = np.einsum("nki,ni->nk", E, p) / np.einsum("ni,ni->n", rays, p)[:, None] * w[:, None]
+        return 0.5 * float(np.sum(res ** 2))
+
+    p = X @ R.T + t
+    rp, ep = np.einsum("ni,ni->n", rays, p), np.einsum("nki,ni->nk", E, p)
+    res = ep / rp[:, None] * w[:, None]
+    D = (E - (ep / rp[:, None])[:, :, None] * rays[:, None, :]) / rp[:, None, None] * w[:, None, None]
+    J = np.concatenate([np.cross((p - t)[:, None, :], D), D], 2).reshape(-1, 6)
+    H = G._pose_hessian(rays, E, w, p - t, rp, ep, res, D, J)
+    h, num = 1e-4, np.zeros((6, 6))
+    for i in range(6):
+        for j in range(6):
+            a, b = np.eye(6)[i] * h, np.eye(6)[j] * h
+            num[i, j] = (half_cost(a + b) - half_cost(a - b) - half_cost(b - a) + half_cost(-a - b)) / (4 * h * h)
+    assert np.abs(H - num).max() <= 1e-6 * np.abs(num).max()
+    assert np.abs(J.T @ J - num).max() > 1e-3 * np.abs(num).max()  # Gauss-Newton's alone is not it here
+
+
+def test_the_pose_fit_reaches_the_minimum_from_the_dlt_and_from_a_near_pose():
+    """fit_pose gives the same pose and sum of squares from the DLT's start and from a pose near it."""
+    from solvers import grid as G
+    rays, ij, scale = _noisy_board_rays()
+    R0, t0, r0 = G.fit_pose(rays, ij, scale)
+    near = (G._rotvec(np.array([0.01, 0.0, -0.01])) @ R0, t0 + np.array([0.0, 0.01, -0.02]))
+    R1, t1, r1 = G.fit_pose(rays, ij, scale, start=near)
+    assert np.allclose(R0, R1, atol=1e-9) and np.allclose(t0, t1, atol=1e-9)
+    assert abs(np.sum(r0 ** 2) - np.sum(r1 ** 2)) <= 1e-12 * np.sum(r0 ** 2)
