@@ -369,6 +369,7 @@ def draft_map(lens, view: View, step: int = DRAFT_STEP) -> Map:
     if step not in (1, 2, 4, 8, 16, 32):
         raise ValueError(f"step must be a power of two up to 32, got {step}")
     w, h = view.size
+    check_memory(w * h * MAP_BYTES_PER_PIXEL, f"the {w}x{h} map")
     gw, gh = -(-(w - 1) // step) + 1, -(-(h - 1) // step) + 1
     gx, gy, gok = _grid_positions(lens, view, np.arange(gw) * step, np.arange(gh) * step)
     A = np.array([[1.0 / step, 0, 0], [0, 1.0 / step, 0]])

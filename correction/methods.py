@@ -966,7 +966,8 @@ def check_output(view: View, image_shape, dtype, method: str = "bilinear"):
 
 def correct(image, lens, view: View | None = None, method: str = "bilinear", fill=0, grey: bool = False, *,
             kind: str | None = None, scale: float | None = None, aspect: float | None = None,
-            lod_bias: float = 0.0, supersample: int | None = None, taps: int | None = None, **view_kwargs):
+            lod_bias: float = 0.0, supersample: int | None = None, taps: int | None = None, prebuilt=None,
+            **view_kwargs):
     """Correct a fisheye ``image`` taken through ``lens`` into a view: the one correction entry point.
 
     The output geometry is either ``view`` itself, or the view of ``kind`` at
@@ -1007,6 +1008,9 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
         ``supersample`` only: sub-pixel grid size per axis.
     taps : int, optional
         ``aniso`` only: taps along the major axis (default :func:`aniso_taps`).
+    prebuilt : Map, optional
+        A map of ``view`` already made, used instead of :func:`build_map`'s (the viewer's
+        :func:`correction.draft_map` while the view moves).
     **view_kwargs
         Without ``view``: the view's extent and orientation.
 
@@ -1040,7 +1044,7 @@ def correct(image, lens, view: View | None = None, method: str = "bilinear", fil
     img = prepare_image(image, lens, grey)
     if not is_cached(lens, view):     # a sequence's later frames reuse the map: checked once
         check_output(view, img.shape, img.dtype, method)
-    m = build_map(lens, view)
+    m = build_map(lens, view) if prebuilt is None else prebuilt
     out = apply_map(img, m, method, fill, lens=lens, view=view, lod_bias=lod_bias, supersample=supersample,
                     taps=taps)
     return out, m.valid

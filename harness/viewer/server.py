@@ -6,13 +6,12 @@ page uses the browser's own ``WebSocket``); uvicorn runs it in the command's
 process.  A still view's frame travels as raw 8-bit RGB (or grey; the page
 adds the alpha and calls ``putImageData``), so what the page paints is byte
 for byte what ``correction.correct`` returned.  While the view moves (the
-page marks those requests ``draft``) frames travel as JPEG
-through a draft map (``correction.draft_map``: exact every 4th pixel,
-bilinear between, a quarter of the CPU of the exact map) as JPEG
+page marks those requests ``draft``) frames are corrected through a draft
+map (``correction.draft_map``: exact every 4th pixel, bilinear between, a
+quarter of the CPU of the exact map) and travel as JPEG
 (``session.draft_jpeg``, a tenth of the bytes), at the size the pane shows
-it where that is smaller (``session.shown_size``); on two cores the server's
-exact map and the browser's share of a raw 3 MB frame held a drag to
-7 updates/s.  Once the view has stayed still for :data:`MEASURE_DELAY` its
+them where that is smaller (``session.shown_size``): the exact map and a
+raw 3 MB frame held a drag to 7 updates/s on two cores.  Once the view has stayed still for :data:`MEASURE_DELAY` its
 exact frame follows, then its measures.
 
 Safety: the app answers ``/``, its three static files (read once, at start)
@@ -35,7 +34,7 @@ from pathlib import Path
 import cv2
 
 from core.errors import USER_ERRORS, UsageError
-from correction import METHODS, apply_map, build_map, check_output, correct, draft_map, magnification, prepare_image
+from correction import METHODS, build_map, correct, draft_map, magnification
 from correction.maps import is_cached
 from harness.viewer import session as S
 
@@ -102,20 +101,11 @@ class Viewer:
         cached = is_cached(lens, view)
         coarse = draft and not cached           # a view seen before has its exact map already
         shown = S.shown_size(req.get("stage"), view) if draft else None
-        if coarse:
-            prepared = prepare_image(img, lens)
-            for meth in methods:
-                check_output(view, prepared.shape, prepared.dtype, meth)
-            m = draft_map(lens, view)
-        else:
-            m = build_map(lens, view)
+        m = draft_map(lens, view) if coarse else build_map(lens, view)
         t_map = time.perf_counter()
         panes, outs, bufs = [], [], []
         for meth in methods:
-            if coarse:
-                out = apply_map(prepared, m, meth, 0, lens=lens, view=view)
-            else:
-                out, _ = correct(img, lens, view, meth)
+            out, _ = correct(img, lens, view, meth, prebuilt=m)
             outs.append(out)
             px = S.to_wire(out)
             if shown is not None:     # a draft at the size the pane shows it (the pane's reduction, here)

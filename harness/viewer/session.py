@@ -246,11 +246,11 @@ def to_wire(img) -> np.ndarray:
 
 
 def draft_jpeg(rgb, quality: int = DRAFT_QUALITY) -> np.ndarray:
-    """A frame as :func:`to_wire` gives it, as JPEG bytes at ``quality`` (chroma at half resolution, 4:2:0).
+    """A frame as :func:`to_wire` gives it, as JPEG bytes at ``quality`` with full-resolution chroma (4:4:4).
 
     The page paints these while the view moves; a view that stays still is
-    sent again exact.  4:2:0 halves the page's decoding, the part of a
-    drag's frame the browser pays most for (docs/decisions.md).
+    sent again exact.  Full chroma: with half-resolution chroma (4:2:0) the
+    test scene lost its colour edges (16-26 dB; docs/decisions.md).
     """
     a = rgb if rgb.ndim == 2 else cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     ok, buf = cv2.imencode(".jpg", a, [cv2.IMWRITE_JPEG_QUALITY, int(quality),
