@@ -33,7 +33,7 @@ def cross(a, b, axis=-1):
     """Cross product of 3-vectors along ``axis`` (-1 or a non-negative axis) of ``a`` and ``b``, broadcast.
 
     The same products and differences as ``np.cross`` (the results are bitwise equal) without its axis
-    shuffling and checks, which cost 30 us a call on the fit's small arrays.
+    shuffling and checks, most of ``np.cross``'s time on the fit's small arrays.
     """
     a, b = np.asarray(a), np.asarray(b)
     if axis == -1:

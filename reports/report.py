@@ -418,8 +418,8 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         doc.open_details(REAL_TITLE)
         doc.para(REAL_BLURB)
         doc.table(rrows, cols, rheads)
-        if tables.coverage_line(records, "real"):
-            doc.para(tables.coverage_line(records, "real"))
+        if line := tables.coverage_line(records, "real"):
+            doc.para(line)
         doc.close_details()
     metrics, cols, zheads = realistic_table()
     zrows = tables.realistic_rows(records, metrics)
@@ -427,8 +427,8 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
         doc.open_details(REALISTIC_TITLE)
         doc.para(REALISTIC_BLURB)
         doc.table(zrows, cols, zheads)
-        if tables.coverage_line(records, "realistic"):
-            doc.para(tables.coverage_line(records, "realistic"))
+        if line := tables.coverage_line(records, "realistic"):
+            doc.para(line)
         vs = vs_tables(records)
         if vs:
             doc.heading(3, VS_TITLE)

@@ -18,6 +18,7 @@ Above :data:`MAX_SIGMA2_PX` the result is flagged, with what would settle it.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -253,9 +254,9 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
         angular displacement of the rays inside the image circle and the
         frame at the interval's farther end), ``valley_px_by_theta`` (that
         pixel displacement per field-angle bin, :func:`by_theta`); with
-        ``structure``, ``structure_open``: ``a_range_open`` of the same probe
-        without ``family`` and ``prior`` (the structure's and boards' own view of
-        the valley), from the same evaluations of their terms.
+        ``structure``, ``structure_valley_open``: ``a_range_open`` of the same
+        probe without ``family`` and ``prior`` (the structure's and boards' own
+        view of the valley), from the same evaluations of their terms.
     """
     cs, d, idx, ids, pts = _curve_rays(lens, curves, diagnostics)
     n_c = len(ids)
@@ -263,14 +264,15 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     fams = fams[ids]
     rim = diagnostics.get("rim_theta_deg")
     miss = None if family is None else family_miss(lens, family, pts, d, diagnostics, max_points)
-    boards_at = _Memo(grid_chi2(lens, boards, inflate) if boards else None)
-    pairs_at = _Memo(_pairs_chi2(d, idx, n_c, fams, pairs, inflate) if pairs else None)
+    # the boards' and the pairs' terms, evaluated once per a for both views of the valley
+    terms = [functools.cache(t) for t in (grid_chi2(lens, boards, inflate) if boards else None,
+                                          _pairs_chi2(d, idx, n_c, fams, pairs, inflate) if pairs else None) if t]
 
     def chi2(a, alone=False):
         """The valley's charge at ``a``; ``alone``: the structure's and the boards' terms only."""
         c = 0.0 if miss is None or alone else miss(a)
-        c = boards_at.add(c, a)
-        c = pairs_at.add(c, a)
+        for term in terms:
+            c += term(a)
         if prior is not None and rim is not None and not alone:
             t = math.atan2(a * math.sin(math.radians(rim)), math.cos(math.radians(rim)))
             c += ((math.degrees(t) - prior[0]) / prior[1]) ** 2
@@ -293,25 +295,10 @@ def valley_probe(lens, curves, diagnostics, prior=None, a_values=VALLEY_A, infla
     out = {"a_range": [float(a_lo), float(a_hi)], "a_range_open": bool(open_lo or open_hi),
            "valley_px_2sigma": worst_px, "valley_arcmin_2sigma": worst_am, "valley_px_by_theta": profile}
     if structure:
-        def alone(a):
-            return chi2(a, alone=True)
+        alone = functools.partial(chi2, alone=True)
         s0 = alone(1.0)
-        out["structure_open"] = bool(_reaches_edge(alone, s0, a_values, -1) or _reaches_edge(alone, s0, a_values, +1))
+        out["structure_valley_open"] = _reaches_edge(alone, s0, a_values, -1) or _reaches_edge(alone, s0, a_values, +1)
     return out
-
-
-class _Memo:
-    """A term ``a -> chi2`` (or None: no term) evaluated once per ``a``; :meth:`add` adds it to a sum."""
-
-    def __init__(self, fn):
-        self.fn, self.seen = fn, {}
-
-    def add(self, c, a):
-        if self.fn is None:
-            return c
-        if a not in self.seen:
-            self.seen[a] = self.fn(a)
-        return c + self.seen[a]
 
 
 def _pairs_chi2(d, idx, n_c, fams, pairs, inflate):

@@ -665,11 +665,8 @@ def _measure(job, res, fitted, family=None):
     o = observability(res.lens, res.diagnostics, inflate=F, centre_sigma_px=job.sc)
     o.update(residual_correlation=F, circle_centre_sigma_px=job.sc)
     # with a family, also the structure's own view of the valley, whatever the family and the prior
-    v = valley_probe(res.lens, fitted, res.diagnostics, job.prior, inflate=F, family=family, boards=job.boards,
-                     structure=family is not None)
-    if family is not None:
-        v["structure_valley_open"] = v.pop("structure_open")
-    o.update(v)
+    o.update(valley_probe(res.lens, fitted, res.diagnostics, job.prior, inflate=F, family=family,
+                          boards=job.boards, structure=family is not None))
     return o
 
 

@@ -94,7 +94,7 @@ def test_the_structures_own_valley_is_the_probe_without_family_and_prior(rotatio
     kw = {"family": "equisolid", "prior": (92.5, 1.0), "a_values": grid}
     both = observability.valley_probe(r.lens, cs, r.diagnostics, structure=True, **kw)
     alone = observability.valley_probe(r.lens, cs, r.diagnostics, a_values=grid)
-    assert both.pop("structure_open") == alone["a_range_open"] == (rotation == (0.0, 0.0, 0.0))
+    assert both.pop("structure_valley_open") == alone["a_range_open"] == (rotation == (0.0, 0.0, 0.0))
     assert both == observability.valley_probe(r.lens, cs, r.diagnostics, **kw)
     assert not both["a_range_open"]
 
