@@ -312,7 +312,7 @@ function drawSource() {
     // the stated 2-sigma per field angle: a ring at each bin's angle, green below 0.5 px to red at 2 px and
     // above (the unflagged bar), labelled with its value
     // (labels on the upper-right diagonal, one where the last is at least a label's height away)
-    const dpr = window.devicePixelRatio || 1, [ux, uy] = hello.lens.principal_point;
+    const [ux, uy] = hello.lens.principal_point;
     g.font = `${Math.round(11 * dpr)}px system-ui, sans-serif`;
     let last = null;
     for (const r of hello.uncertainty.theta_rings) {
