@@ -41,7 +41,8 @@ model error, which the lines cannot bound.  Another family whose fit is credible
 (:func:`solvers.observability.credible`, as in :func:`solvers.observability.second_opinion`)
 is the second opinion: their difference is a model uncertainty.  So is
 the difference from any *determined* family whose misfit the lines' own
-residual covers (:func:`within_residual`): with extraction errors smooth
+residual covers (:func:`within_residual`), and, when the chosen family is
+not determined itself, from any such family at all: with extraction errors smooth
 along each curve, the chi-square's ``N`` makes a family's tiny systematic
 edge look decisive (a 256^2 equisolid room: equidistant fits 0.175 px rms,
 the true equisolid family 0.186 px, chi2 407 "against" the truth, and the
@@ -95,8 +96,9 @@ def choose(rows, bar_px=MAX_SIGMA2_PX):
         determined), ``alternative`` (index of the credible second opinion or
         None: the lowest-criterion family whose chi2 is credible),
         ``criterion`` (``"held-out photos"`` or ``"bic"``: what ``best`` is lowest in),
-        ``alternatives`` (every determined family the lines cannot tell from
-        the chosen one: chi2 credible or misfit :func:`within_residual`; the
+        ``alternatives`` (every family the lines cannot tell from the chosen
+        one, chi2 credible or misfit :func:`within_residual`, that is
+        determined or beside an undetermined chosen one; the
         caller takes their largest disagreement as the model uncertainty) and
         ``table`` (the rows with ``chi2``, ``bic``, ``determined``,
         ``indistinguishable`` added).  ``chosen`` is None when no candidate
@@ -142,9 +144,10 @@ def choose(rows, bar_px=MAX_SIGMA2_PX):
         rel = c["n_points"] * (table[i]["rms_px"] ** 2 - c["rms_px"] ** 2) / (max(c["rms_px"] ** 2, 1e-30) * F)
         if alt is None and credible(rel, table[i]["k"] - c["k"]):
             alt = i
-        # a determined family whose misfit the lines' own residual covers fits them as well, whatever N says
-        if table[i]["determined"] and (credible(rel, table[i]["k"] - c["k"])
-                                       or within_residual(table[i]["rms_px"], c["rms_px"])):
+        # a family whose misfit the lines' own residual covers fits them as well, whatever N says: counted
+        # when it is determined, or when the chosen one is not (then every such family is as good an estimate)
+        alike = credible(rel, table[i]["k"] - c["k"]) or within_residual(table[i]["rms_px"], c["rms_px"])
+        if alike and (table[i]["determined"] or not c["determined"]):
             table[i]["indistinguishable"] = True
             alts.append(i)
     for i, r in enumerate(table):

@@ -47,6 +47,23 @@ def test_the_rule_falls_back_to_a_determined_family_and_says_so():
     assert pick["chosen"] == 1 and not pick["assumed"]
 
 
+def test_the_families_the_lines_cannot_tell_apart_are_the_model_uncertainty():
+    # misfit 0.6 of the residual (sqrt(0.1166^2 - 0.1^2) = 0.06 <= 0.1: within it), chi2 3600 all the same
+    stiff, flexible = _row("stiff", 3, 0.1166, valley=1.0), _row("flexible", 9, 0.100)
+    # the chosen (flexible) one determined: only a determined family counts (the stiff one is, 2 sigma 1 px)
+    assert choose([stiff, flexible])["alternatives"] == [0]
+    # the stiff one undetermined beside a determined choice: its lens says nothing the choice must answer
+    stiff["valley_px_2sigma"] = 5.0
+    assert choose([stiff, flexible])["alternatives"] == []
+    # beside an undetermined choice every family the lines cannot tell from it is as good an estimate
+    flexible["valley_px_2sigma"] = 5.0
+    pick = choose([stiff, flexible])
+    assert pick["chosen"] == 1 and pick["alternatives"] == [0] and pick["table"][0]["indistinguishable"]
+    # one whose misfit exceeds the lines' residual is told apart (sqrt(0.1415^2 - 0.1^2) = 0.1001)
+    stiff["rms_px"] = 0.1415
+    assert choose([stiff, flexible])["alternatives"] == []
+
+
 def test_with_several_photos_the_held_out_photos_decide_not_the_criterion():
     # the flexible family fits the photos' lines far better (chi2 1e4) but predicts a held-out photo worse
     rows = [_row("stiff", 3, 0.110, heldout=180.0), _row("flexible", 9, 0.100, heldout=300.0)]
