@@ -210,3 +210,27 @@ def self_residual_arcmin(curves, lens):
         n = np.linalg.eigh(d.T @ d)[1][:, 0]
         out.append(np.degrees(np.arcsin(np.clip(np.abs(d @ n), 0, 1))) * 60.0)
     return out
+
+
+def board_image(lens, R, centre, pattern=(8, 6), square=0.1, ss=3):
+    """A fisheye image of a checkerboard on a grey wall, exactly: each (supersampled) pixel's ray met with
+    the board's plane (``R`` its rotation, ``centre`` its centre in the camera frame, ``pattern`` its inner
+    corners (columns, rows), ``square`` metres), white margin one square wide, black outside the circle."""
+    w, h = lens.image_size
+    uu, vv = np.meshgrid((np.arange(w * ss) + 0.5) / ss - 0.5, (np.arange(h * ss) + 0.5) / ss - 0.5)
+    d, ok = lens.unproject(np.stack([uu.ravel(), vv.ravel()], 1))
+    c = np.asarray(centre, float)
+    n = R[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (c @ n) / (d @ n)
+        q = (d * s[:, None] - c) @ R  # board coordinates (m)
+    a, b = q[:, 0] / square + pattern[0] / 2.0 + 0.5, q[:, 1] / square + pattern[1] / 2.0 + 0.5
+    inside = ok & (s > 0) & (a >= 0) & (a < pattern[0] + 1) & (b >= 0) & (b < pattern[1] + 1)
+    margin = ok & (s > 0) & (a >= -1) & (a < pattern[0] + 2) & (b >= -1) & (b < pattern[1] + 2)
+    black = (np.floor(a) + np.floor(b)) % 2 == 0
+    g = np.where(ok, 110.0, 0.0)
+    g = np.where(margin, 230.0, g)
+    g = np.where(inside & black, 25.0, g)
+    g = np.where(inside & ~black, 230.0, g)
+    img = g.reshape(h * ss, w * ss).reshape(h, ss, w, ss).mean(axis=(1, 3))
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)

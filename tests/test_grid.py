@@ -9,7 +9,7 @@ from solvers import pipeline
 from solvers.grid import Board, board_residuals, detect_boards
 from solvers.oracle import from_truth, synthetic_room
 
-from .synth import synth_room
+from .synth import board_image, synth_room
 
 #: the test board: inner corners (columns, rows), square (m), centre and tilt (deg) in the camera frame
 PATTERN, SQUARE, CENTRE, TILT = (8, 6), 0.1, (0.35, 0.1, 0.9), (35.0, -25.0, 10.0)
@@ -33,25 +33,8 @@ def _corners_world(ij):
 
 
 def _board_image(m, ss=3):
-    """A fisheye image of the board on a grey wall: each (supersampled) pixel's ray met with the board's plane."""
-    w, h = m.image_size
-    uu, vv = np.meshgrid((np.arange(w * ss) + 0.5) / ss - 0.5, (np.arange(h * ss) + 0.5) / ss - 0.5)
-    d, ok = m.unproject(np.stack([uu.ravel(), vv.ravel()], 1))
-    R, c = _board_frame()
-    n = R[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = (c @ n) / (d @ n)
-        q = (d * s[:, None] - c) @ R  # board coordinates (m)
-    a, b = q[:, 0] / SQUARE + PATTERN[0] / 2.0 + 0.5, q[:, 1] / SQUARE + PATTERN[1] / 2.0 + 0.5
-    inside = ok & (s > 0) & (a >= 0) & (a < PATTERN[0] + 1) & (b >= 0) & (b < PATTERN[1] + 1)
-    margin = ok & (s > 0) & (a >= -1) & (a < PATTERN[0] + 2) & (b >= -1) & (b < PATTERN[1] + 2)
-    black = (np.floor(a) + np.floor(b)) % 2 == 0
-    g = np.where(ok, 110.0, 0.0)
-    g = np.where(margin, 230.0, g)
-    g = np.where(inside & black, 25.0, g)
-    g = np.where(inside & ~black, 230.0, g)
-    img = g.reshape(h * ss, w * ss).reshape(h, ss, w, ss).mean(axis=(1, 3))
-    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+    """A fisheye image of the test board on a grey wall (:func:`tests.synth.board_image`)."""
+    return board_image(m, *_board_frame(), PATTERN, SQUARE, ss)
 
 
 def test_a_board_in_a_fisheye_image_is_found_with_its_grid():
