@@ -93,3 +93,13 @@ def test_baseline_round_trip(tmp_path):
     p = tmp_path / "b" / "ci.json"
     gate.save_baseline(b, str(p))
     assert gate.load_baseline(str(p)) == json.loads(p.read_text())
+
+
+def test_the_longest_tasks_start_first_else_suite_order():
+    from harness.runner.executors import task_weight
+    group = {"kind": "real", "group": True, "photos": ["a"] * 11}
+    assert task_weight(group) == 121
+    assert task_weight({"kind": "real", "group": False, "photos": ["a"]}) == 1
+    assert task_weight({"kind": "calibration"}) == 1
+    cfgs = {"a": {"kind": "calibration"}, "b": {**group, "photos": ["a"] * 3}, "c": {"kind": "circle"}, "d": group}
+    assert sorted(cfgs, key=lambda h: -task_weight(cfgs[h])) == ["d", "b", "a", "c"]

@@ -101,6 +101,13 @@ def _progress(total, desc, enabled):
                 dynamic_ncols=True, leave=True, mininterval=0.2 if tty else 10.0)
 
 
+def task_weight(config) -> int:
+    """A task's expected length, coarsely, for starting the longest first: a group of ``n`` photos fits each
+    family ``n + 1`` times over ``n`` photos (its held-out folds), ``n^2``; any other task 1."""
+    n = len(config.get("photos") or ()) if config.get("kind") == "real" and config.get("group") else 1
+    return n * n
+
+
 def run(store, configs: dict, *, jobs: int = 1, executor: str = "local", scheduler: str | None = None,
         progress: bool = True, retry_failed: bool = False, cache_dir: str | None = None,
         timeout: float | None = DEFAULT_TIMEOUT_S) -> dict:
@@ -115,6 +122,7 @@ def run(store, configs: dict, *, jobs: int = 1, executor: str = "local", schedul
         raise UsageError(f"unknown executor {executor!r}; valid: local, dask")
     status = store.status_of(list(configs))
     todo = [h for h in configs if status.get(h) != "ok" and not (status.get(h) == "failed" and not retry_failed)]
+    todo.sort(key=lambda h: -task_weight(configs[h]))  # the longest first, else in suite order
     counts = {"ok": 0, "failed": 0, "skipped": len(configs) - len(todo), "elsewhere": 0}
     if not todo:
         return counts
