@@ -121,6 +121,14 @@ _ALL = [
            title="recovered field angle at the image circle (the pipeline's observability)"),
     Metric("rim_theta_sigma_deg", "rim θ σ °", "deg", "lower",
            title="standard error of the field angle at the image circle (the pipeline's observability)"),
+    # the second reference: the camera's published board corners refitted, outliers rejected (solvers.reference)
+    Metric("mean_ref_px", "mean px vs corner refit", "px", "lower", 0.1, 0.3, 0.0,
+           "mean pixel error vs the published corners' outlier-rejected refit (rot.-aligned, <= 85 deg)", log=True),
+    Metric("board_rms_px", "board rms px", "px", "lower", 0.05, 0.3, 0.0,
+           "RMS reprojection error of the photo's published board corners under the recovered lens (each "
+           "board's pose fitted); the published lens's own is board_rms_published_px"),
+    Metric("board_rms_published_px", "board rms px (published)", "px", None,
+           title="RMS reprojection error of the photo's published board corners under the published lens"),
     Metric("stated_2sigma_px", "stated 2σ px", "px", None,
            title="the pipeline's stated 2-sigma uncertainty of the lens (disc mean px): it covers the row "
                  "when the mean px error is at most this"),
@@ -137,7 +145,8 @@ TABLES = {
                    "flicker_oracle", "flicker_ratio"),
     "circle": ("centre_err_px", "radius_err_px", "method_time_s"),
     "real": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-             "stated_2sigma_px", "rim_theta_deg", "rim_theta_sigma_deg"),
+             "stated_2sigma_px", "rim_theta_deg", "rim_theta_sigma_deg", "mean_ref_px", "board_rms_px",
+             "board_rms_published_px"),
     # a render scored as a photo (the same columns as "real": the reference is the true lens)
     "realistic": ("circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
                   "stated_2sigma_px", "rim_theta_deg", "rim_theta_sigma_deg"),

@@ -79,9 +79,14 @@ REAL_BLURB = ("Each photo (or group of one camera's photos) through the calibrat
               "the image circle and σ its standard error, when the pipeline reports them.")
 
 
-def real_table():
-    """Columns and headers of the real-photographs table."""
-    metrics = list(TABLES["real"])
+#: the real table's columns that only rows scored on published board corners have (``[real] corners``)
+CORNER_METRICS = ("mean_ref_px", "board_rms_px", "board_rms_published_px")
+
+
+def real_table(records=()):
+    """Columns and headers of the real-photographs table (the corner columns only where a record has them)."""
+    has = {m for r in records if r.get("kind") == "real" for m in CORNER_METRICS if r.get(m) is not None}
+    metrics = [m for m in TABLES["real"] if m not in CORNER_METRICS or m in has]
     cols = [*tables.REAL_KEYS, *metrics, *tables.REAL_EXTRA]
     heads = ["camera", "photo", "solver", "status", *labels(metrics), "chosen", "curves", "families", "resid. ′"]
     return metrics, cols, heads
@@ -242,7 +247,7 @@ def summary_text(records, compare=None, compare_label=None) -> str:
             if drows:
                 parts.append(f"== {title}: this run − {compare_label or 'the other run'} ==\n" + tables.text(
                     drows, keys + metrics, keys + [f"Δ {m}" for m in metrics]))
-    metrics, cols, heads = real_table()
+    metrics, cols, heads = real_table(records)
     rrows = tables.real_rows(records, metrics)
     if rrows:
         short = _clip_status(rrows, 80)
@@ -311,7 +316,7 @@ def summary_tables(records) -> list[dict]:
             out.append({"title": f"Correction with the {src} lens: {what}", "rows": cells,
                         "columns": ["method", *cols], "headers": ["method", *map(_scale_label, cols)]})
     metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-               "stated_2sigma_px"]
+               "stated_2sigma_px", *[m for m in real_table(records)[0] if m == "mean_ref_px"]]
     rrows = tables.real_rows(records, metrics)
     if rrows:
         rrows = _clip_status(rrows, 60)
@@ -412,7 +417,7 @@ def write_report(records, out_dir, *, title="Fisheye correction harness report",
             if fig["section"] == kind:
                 doc.figure(fig)
         doc.close_details()
-    metrics, cols, rheads = real_table()
+    metrics, cols, rheads = real_table(records)
     rrows = tables.real_rows(records, metrics)
     if rrows:
         doc.open_details(REAL_TITLE)

@@ -176,7 +176,8 @@ def coverage(records, kind):
     covered, n, missed, no_lens = 0, 0, [], 0
     keys = ("camera", "photo", "solver") if kind == "real" else REALISTIC_KEYS
     for r in records:
-        if r.get("kind") != kind or r.get("status") != "ok" or r.get("outcome") in (None, "skipped"):
+        if (r.get("kind") != kind or r.get("status") != "ok" or r.get("outcome") in (None, "skipped")
+                or r.get("target_based")):  # a target-based baseline states no uncertainty by design
             continue
         err, s2 = r.get("mean_pub_px"), stated_2sigma(r)
         if not _num(err) or s2 is None:

@@ -24,7 +24,9 @@ import numpy as np
 
 from core.errors import UsageError
 from core.geometry import euler_rotation
+from solvers.circle import image_circle
 from solvers.fit import build_lens
+from solvers.grid import detect_boards
 
 
 def board_points(board=(9, 6), square=0.08):
@@ -146,4 +148,38 @@ def calibrate(views, image_size, fov_deg=185.0, flags=None, max_iter=200, circle
             "n_points": int(sum(len(o) for o in obj)), "converged": lens is not None and not reason,
             "reason": reason, "params": params, "principal_point": [float(K[0, 2]), float(K[1, 2])],
             "fov_deg": None if lens is None else lens.fov_deg, "target_based": True}
+    return lens, diag
+
+
+def calibrate_photos(images, fov_deg=185.0):
+    """OpenCV's target-based calibration of one camera from its photos: what a user of the camera would run.
+
+    Every photo's checkerboards are found by :func:`solvers.grid.detect_boards` (the detection the line
+    pipeline uses; a board's square is the object's unit, which the intrinsics do not depend on), and
+    ``cv2.fisheye.calibrate`` starts at the image circle (:func:`solvers.circle.image_circle`, the confident
+    ones averaged; OpenCV's start from the frame fails on 180 deg fields).
+
+    Returns
+    -------
+    (KannalaBrandt or None, diagnostics dict)
+        As :func:`calibrate`, with ``boards_per_photo`` and ``start_circle``.  UsageError for photos of
+        different sizes or fewer than three boards in all (OpenCV needs three views).
+    """
+    sizes = {im.shape[:2] for im in images}
+    if len(sizes) != 1:
+        raise UsageError(f"opencv_checker: the photos of one camera have one size, got {sorted(sizes)}")
+    views, per_photo = [], []
+    for g, im in enumerate(images):
+        boards, _ = detect_boards(im, group=g)
+        per_photo.append(len(boards))
+        views += [(np.column_stack([b.ij, np.zeros(len(b.ij))]).astype(float), np.asarray(b.corners, float))
+                  for b in boards]
+    if len(views) < 3:
+        raise UsageError(f"opencv_checker needs at least 3 checkerboard views; {len(images)} photo(s) show "
+                         f"{len(views)}; would settle it: more photos of a board")
+    found = [c for c in (image_circle(im) for im in images) if c.confident]
+    circle = tuple(float(v) for v in np.mean([[c.cx, c.cy, c.R] for c in found], axis=0)) if found else None
+    h, w = next(iter(sizes))
+    lens, diag = calibrate(views, (w, h), fov_deg=fov_deg, circle=circle)
+    diag.update(boards_per_photo=per_photo, start_circle=None if circle is None else list(circle))
     return lens, diag

@@ -191,11 +191,35 @@ def test_a_bad_real_section_is_one_usage_error(tmp_path, bad, msg):
 
 def test_the_default_suite_has_the_real_cases():
     ts = [t for t in expand(load_suite("default")) if t["kind"] == "real"]
-    # each photo by the command's default (auto, the family chosen by the data) and by one family alone
-    photos = ["imgBack1", "imgBack5", "imgBack9", "imgBack1+imgBack5+imgBack9", "Ladybug1"]
-    assert [t["photo"] for t in ts] == [p for p in photos for _ in range(2)]
-    assert [t["solver"] for t in ts] == ["auto", "paper+manhattan"] * 5
-    assert [t["group"] for t in ts] == [g for g in [False, False, False, True, False] for _ in range(2)]
+    urban = [f"imgBack{k}" for k in range(1, 12)]
+    three, eleven = "imgBack1+imgBack5+imgBack9", "+".join(urban)
+    # every urban photo and the three of the earlier issues by the command's default (auto) and by the
+    # target-based baseline a user of the camera would otherwise run; the three by the paper's solver;
+    # the camera's whole calibration set as one group; Ladybug1 by auto and the paper's solver
+    expected = ([(p, s) for p in [*urban, three] for s in ("auto", "opencv_checker")]
+                + [(p, "paper+manhattan") for p in ["imgBack1", "imgBack5", "imgBack9", three]]
+                + [(eleven, "auto"), (eleven, "opencv_checker"), ("Ladybug1", "auto"), ("Ladybug1", "paper+manhattan")])
+    assert [(t["photo"], t["solver"]) for t in ts] == expected
+    assert [t["group"] for t in ts] == ["+" in p for p, _ in expected]
+    # the urban rows are scored on the published corners too: view v is imgBack{v+1}
+    for t in ts[:-2]:
+        assert t["corners"].endswith("urban_back/imgBack_corners.csv")
+        assert t["corner_views"] == [int(p.split("imgBack")[1]) - 1 for p in t["photo"].split("+")]
+    assert "corners" not in ts[-1]
+
+
+def test_the_corner_keys_are_checked(tmp_path):
+    p = tmp_path / "s.toml"
+    base = 'name = "s"\n[real]\nphotos = ["a.jpg"]\ncalibration = "c.txt"\n'
+    p.write_text(base + 'corner_photos = ["a.jpg"]\n')
+    with pytest.raises(UsageError, match="corners must be the path"):
+        load_suite(str(p))
+    p.write_text(base + 'corners = "c.csv"\n')
+    with pytest.raises(UsageError, match="corner_photos must list the photo of each view"):
+        load_suite(str(p))
+    p.write_text(base + 'corners = "c.csv"\ncorner_photos = ["b.jpg", "a.jpg"]\n')
+    (t,) = expand(load_suite(str(p)))
+    assert t["corners"] == "c.csv" and t["corner_views"] == [1]
 
 
 # -- the task ----------------------------------------------------------------------------------
@@ -324,3 +348,12 @@ def test_the_report_shows_the_real_photographs_table(tmp_path):
     assert "<summary>Real photographs</summary>" in html and "error (exit 2): no image circle found | pass --circle" in html
     txt = summary_text(_records())
     assert "== Real photographs ==" in txt and "20.6" in txt
+
+
+def test_the_corner_columns_appear_with_rows_scored_on_corners(tmp_path):
+    recs = _records()
+    recs[0] = {**recs[0], "mean_ref_px": 1.5, "board_rms_px": 0.44, "board_rms_published_px": 0.39}
+    with open(write_report(recs, str(tmp_path), figures=False)["md"], encoding="utf-8") as fh:
+        table = fh.read().split("## Real photographs")[1]
+    assert "mean px vs corner refit" in table and "board rms px (published)" in table
+    assert "| 1.5 | 0.44 | 0.39 |" in table

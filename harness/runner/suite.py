@@ -41,6 +41,9 @@ A suite has up to five sections, each a cartesian product::
     camera = "urban_back"          # label (default: the calibration's folder name)
     calibration_fov = 180.0        # FOV the published lens is loaded with (covers 2 max_field_deg)
     max_field_deg = 85.0           # scored up to this field angle
+    corners = "imgBack_corners.csv"  # optional: the published board corners (view, corner, x, y, X, Y, Z)
+    corner_photos = ["imgBack1.jpg", "imgBack2.jpg"]  # the photo of each view, in view order: the lens
+                                   # is also scored against the corners' refit and on each photo's own
 
     [conditions]                   # named sets of render effects (scenes.effects), for [realistic]
     "blur-2" = {blur = [1.0, 3.0]} # EFFECT-LEVEL: the report's strength axis; "clean" is always defined
@@ -109,7 +112,8 @@ SECTION_KEYS = {
     "circle": {"scenes", "lenses", "methods"},
     "correction": {"scenes", "lenses", "lens_sources", "views", "fov", "scales", "methods", "frames",
                    "motion_px", "calib_noise_px"},
-    "real": {"dir", "photos", "calibration", "solvers", "camera", "calibration_fov", "max_field_deg"},
+    "real": {"dir", "photos", "calibration", "solvers", "camera", "calibration_fov", "max_field_deg", "corners",
+             "corner_photos"},
     "realistic": {"scenes", "lenses", "poses", "conditions", "solvers", "max_field_deg"},
 }
 #: the condition every ``[realistic]`` section may name without defining it: no effect
@@ -401,6 +405,14 @@ def _validate_real(path, s, reg):
             raise UsageError(f"{path}: [{sec}] photos: each entry is a path or a non-empty list of paths, "
                              f"got {p!r}")
     _check_names(path, sec, "solvers", _as_list(s.get("solvers", ["paper+manhattan"])), reg["solvers"])
+    if "corners" in s or "corner_photos" in s:
+        cp = s.get("corner_photos")
+        if not isinstance(s.get("corners"), str) or not s["corners"]:
+            raise UsageError(f"{path}: [{sec}] corners must be the path of the published board corners (CSV), "
+                             f"got {s.get('corners')!r}")
+        if not isinstance(cp, list) or not cp or not all(isinstance(x, str) and x for x in cp):
+            raise UsageError(f"{path}: [{sec}] corner_photos must list the photo of each view of {s['corners']} "
+                             f"in view order, got {cp!r}")
     mf = s.get("max_field_deg", 85.0)
     if not isinstance(mf, (int, float)) or isinstance(mf, bool) or not (0.0 < mf < 180.0):
         raise UsageError(f"{path}: [{sec}] max_field_deg must be in (0, 180) deg, got {mf!r}")
@@ -463,11 +475,16 @@ def expand(data: dict) -> list[dict]:
         camera = re_.get("camera") or posixpath.basename(posixpath.dirname(calib)) or calib
         for entry, solver in itertools.product(re_["photos"], _as_list(re_.get("solvers", ["paper+manhattan"]))):
             photos = [_real_path(root, p) for p in (entry if isinstance(entry, list) else [entry])]
+            corners = {}
+            if re_.get("corners"):
+                views = {_real_path(root, p): k for k, p in enumerate(re_["corner_photos"])}
+                corners = {"corners": _real_path(root, re_["corners"]),
+                           "corner_views": [views.get(p) for p in photos]}
             tasks.append({"kind": "real", "camera": camera,
                           "photo": "+".join(posixpath.splitext(posixpath.basename(p))[0] for p in photos),
                           "photos": photos, "group": isinstance(entry, list), "calibration": calib,
                           "calibration_fov": float(re_.get("calibration_fov", 180.0)),
-                          "max_field_deg": float(re_.get("max_field_deg", 85.0)), "solver": solver})
+                          "max_field_deg": float(re_.get("max_field_deg", 85.0)), "solver": solver, **corners})
     conds = conditions_of(data)
     for rs in sections(data, "realistic"):
         base = render_of(data, rs)

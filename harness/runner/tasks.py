@@ -31,10 +31,15 @@ tests inject crashes, hangs and NaNs this way (``tests/faults.py``).
   ``exit_status`` 0 / 3 / 2 as the command would exit, and the one-line
   ``reason``), or skipped (a photo or the calibration absent, e.g. the GPL-2
   sets outside the repository); only a crash
-  fails the task.
+  fails the task.  The target-based solver (``opencv_checker``) runs OpenCV's
+  calibration on the photos' detected boards instead (:func:`target_record`);
+  where the camera's board corners are published (``corners``) the lens is also
+  scored against their outlier-rejected refit and on each photo's own corners
+  (:func:`corner_scores`).
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
 import json
 import math
@@ -56,12 +61,12 @@ from scenes import effects as _effects
 from scenes import plugin
 from scenes.imageio import read_image
 from scenes.render import render_fisheye, render_sequence, render_view
-from solvers import circle, oracle, pipeline
+from solvers import circle, opencv_baseline, oracle, pipeline, reference
 from solvers.circle import to_grey
 from solvers.extract import draw_curves, extract_curves
 from solvers.floor import best_member
 from solvers.rac import rac_centre
-from solvers.registry import family_of
+from solvers.registry import SOLVERS, family_of
 
 CIRCLE_METHODS = ("tangent", "robust", "rac")
 
@@ -490,7 +495,71 @@ def task_real(cfg):
         return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
     published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
     images = [pipeline.read_image(repo_path(p)) for p in cfg["photos"]]
-    return photo_record(images, cfg["solver"], published, cfg["max_field_deg"], base)
+    if SOLVERS[cfg["solver"]].input == "checkerboard views":
+        rec = target_record(images, published, cfg["max_field_deg"], base)
+    else:
+        rec = photo_record(images, cfg["solver"], published, cfg["max_field_deg"], base)
+    if cfg.get("corners") and rec.get("recovered_lens"):
+        rec.update(corner_scores(cfg, lens.from_dict(rec["recovered_lens"]), published))
+    return rec
+
+
+def _file_digest(path) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha1(fh.read()).hexdigest()
+
+
+def reference_lens(cfg, published):
+    """The camera's published board corners refitted with outliers rejected
+    (:func:`solvers.reference.fit_reference`, from the published lens), memoised by the corners file's
+    contents and the published lens."""
+    path = repo_path(cfg["corners"])
+    key = {"corners": _file_digest(path), "published": published.to_dict()}
+    fit = _json_cache("reference", key, lambda: reference.fit_reference(reference.read_corners(path),
+                                                                          published).to_dict())
+    return lens.from_dict(fit["lens"])
+
+
+def corner_scores(cfg, est, published):
+    """A lens scored on the camera's published corners: against their refit (``mean_ref_px``,
+    ``p95_ref_px``, :func:`metrics.accuracy.published_score`) and as the RMS reprojection error of the
+    photos' own corners, each board's pose fitted (``board_rms_px``; the published lens's beside it)."""
+    ref = reference_lens(cfg, published)
+    s = accuracy.published_score(ref, est, max_field_deg=cfg["max_field_deg"])
+    views = reference.read_corners(repo_path(cfg["corners"]))
+    mine = [views[i] for i in cfg.get("corner_views") or [] if i is not None and i < len(views)]
+
+    def rms(lens_):
+        if not mine:
+            return None
+        v = float(np.sqrt(np.mean(np.square(reference.board_residuals(lens_, mine)))))
+        return v if math.isfinite(v) else None
+    return {"mean_ref_px": s["mean_pub_px"], "p95_ref_px": s["p95_pub_px"], "board_rms_px": rms(est),
+            "board_rms_published_px": rms(published), "n_board_views": len(mine)}
+
+
+def target_record(images, published, max_field_deg, base):
+    """OpenCV's target-based calibration on the photos' detected boards
+    (:func:`solvers.opencv_baseline.calibrate_photos`), scored as :func:`photo_record` scores the line
+    pipeline's lens: the figure a user of the camera would otherwise get.  It states no uncertainty and
+    raises no flags (``target_based``: not counted in the coverage); too few boards is an exit 2."""
+    base = {**base, "target_based": True}
+    t0 = time.perf_counter()
+    try:
+        est, diag = opencv_baseline.calibrate_photos(images)
+    except USER_ERRORS as e:
+        return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(e),
+                "calibrate_s": time.perf_counter() - t0}
+    secs = time.perf_counter() - t0
+    if est is None:
+        return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(diag.get("reason") or "no lens"),
+                "calibrate_s": secs}
+    score = accuracy.published_score(published, est, max_field_deg=max_field_deg)
+    return {**base, "outcome": "ok", "exit_status": 0, "reason": None, "chosen_solver": "opencv_checker",
+            "reprojection_rms_px": diag.get("reprojection_rms_px"), "n_views": diag.get("n_views"),
+            "boards_per_photo": diag.get("boards_per_photo"), "calibrate_s": secs,
+            "published_principal_point": list(published.principal_point), **score,
+            "recovered_lens": est.to_dict()}
 
 
 def task_realistic(cfg):
