@@ -245,11 +245,16 @@ def _pixel_residuals(prob, x):
 
 def board_residuals(lens: LensModel, views) -> list[float]:
     """Per-view RMS reprojection error (px) of ``views`` at a fixed ``lens``, each view's pose fitted alone
-    (how well one lens explains each photo's board)."""
+    (how well one lens explains each photo's board); infinite for a view with a corner the lens has no
+    ray for."""
     out = []
     for v in views:
         prob = _Problem(lens, [v])
-        R, t = _pose_from_rays(_rays(lens, v.pixels), v.board)
+        rays = _rays(lens, v.pixels)
+        if not np.isfinite(rays).all():
+            out.append(float("inf"))
+            continue
+        R, t = _pose_from_rays(rays, v.board)
         x0 = prob.pack(lens, [(R, t)])
         nl = prob.n_lens + 2
         mask = [np.ones(len(v.pixels), bool)]

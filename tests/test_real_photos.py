@@ -198,13 +198,21 @@ def test_the_default_suite_has_the_real_cases():
     # the camera's whole calibration set as one group; Ladybug1 by auto and the paper's solver
     expected = ([(p, s) for p in [*urban, three] for s in ("auto", "opencv_checker")]
                 + [(p, "paper+manhattan") for p in ["imgBack1", "imgBack5", "imgBack9", three]]
-                + [(eleven, "auto"), (eleven, "opencv_checker"), ("Ladybug1", "auto"), ("Ladybug1", "paper+manhattan")])
+                + [(eleven, "auto"), (eleven, "opencv_checker")]
+                + [(f"Fisheye190deg{k}", "auto") for k in range(1, 9)]
+                + [("+".join(f"Fisheye190deg{k}" for k in range(1, 9)), "opencv_checker")]
+                + [("Ladybug1", "auto"), ("Ladybug1", "paper+manhattan")])
     assert [(t["photo"], t["solver"]) for t in ts] == expected
     assert [t["group"] for t in ts] == ["+" in p for p, _ in expected]
     # the urban rows are scored on the published corners too: view v is imgBack{v+1}
-    for t in ts[:-2]:
-        assert t["corners"].endswith("urban_back/imgBack_corners.csv")
+    for t in ts[:-11]:
+        assert t["corners"].endswith("urban_back/imgBack_corners.csv") and "reference_photo" not in t
         assert t["corner_views"] == [int(p.split("imgBack")[1]) - 1 for p in t["photo"].split("+")]
+    # the 190 deg set has no calibration: its corners' refit is the reference (photo 8 has no corners)
+    for t in ts[-11:-2]:
+        assert t["calibration"] is None and t["reference_photo"].endswith("ocamcalib190/Fisheye190deg1.jpg")
+        assert t["corner_views"] == [int(p.split("deg")[1]) - 1 if p != "Fisheye190deg8" else None
+                                     for p in t["photo"].split("+")]
     assert "corners" not in ts[-1]
 
 

@@ -79,17 +79,35 @@ def test_a_lens_is_scored_on_the_published_corners(camera, tmp_path, monkeypatch
     monkeypatch.setenv("HARNESS_CACHE_DIR", str(tmp_path / "cache"))
     cfg = {"corners": str(_corners_csv(tmp_path / "c.csv", m)), "corner_views": [1, None, 3],
            "max_field_deg": 85.0}
-    good = tasks.corner_scores(cfg, m, m)
+    ref = tasks.reference_lens(cfg, m)
+    good = tasks.corner_scores(cfg, m, m, ref)
     # the refit of four boards' corners with 0.1 px noise is the lens within a fraction of a pixel (measured
     # 0.21 px, extrapolated from the boards' field to 85 deg); the corners' own residual is their noise
     # (0.1 px per axis: 0.14 px rms, less the pose's six parameters; measured 0.133)
     assert good["mean_ref_px"] < 0.4 and good["n_board_views"] == 2
     assert 0.08 < good["board_rms_px"] < 0.16 and good["board_rms_px"] == good["board_rms_published_px"]
-    again = tasks.corner_scores(cfg, m, m)                    # memoised: the same reference
-    assert again == good
+    assert tasks.reference_lens(cfg, m).to_dict() == ref.to_dict()      # memoised: the same reference
     # a lens 3 % too long in focal length is far from the refit (measured 2.57 px), but each board's own
     # corners hardly see it: the board's distance absorbs the scale (0.146 against 0.133 px rms), which is
     # why the row's reference is the refit of all views and the board residual only a consistency check
     wrong = lens.preset("equisolid", (384, 384), 185.0 / 1.03)
-    bad = tasks.corner_scores(cfg, wrong, m)
+    bad = tasks.corner_scores(cfg, wrong, m, ref)
     assert bad["mean_ref_px"] > 2.0 and good["board_rms_px"] < bad["board_rms_px"] < 1.5 * good["board_rms_px"]
+    # a lens with no ray for a corner (an equisolid image ends at r = 2 f: a corner 10^4 px off) has none
+    from solvers import reference
+    views = reference.read_corners(cfg["corners"])
+    views[1].pixels[0] = (1e4, 1e4)
+    r = reference.board_residuals(m, views[:2])
+    assert r[0] == pytest.approx(good["board_rms_px"], rel=0.3) and r[1] == float("inf")
+
+
+def test_a_baseline_lens_cut_short_is_flagged_with_the_share_it_was_scored_on(camera, monkeypatch):
+    m, images = camera
+    narrow = lens.preset("equisolid", (384, 384), 185.0).__class__((384, 384), m.principal_point, 100.0,
+                                                                    {"f": m.params["f"]})
+    monkeypatch.setattr(tasks.opencv_baseline, "calibrate_photos",
+                        lambda ims: (narrow, {"converged": False, "reason": "valid only to fov 100 deg"}))
+    rec = tasks.target_record(images, m, 85.0, {})
+    assert rec["outcome"] == "flagged" and rec["exit_status"] == 3 and rec["mean_pub_px"] < 1e-6
+    share = round(100 * rec["coverage_pub"])
+    assert 0 < share < 100 and rec["reason"] == f"valid only to fov 100 deg; scored on {share} % of the disc"

@@ -36,7 +36,8 @@ A suite has up to five sections, each a cartesian product::
     [real]                         # real photographs vs their published calibration
     dir = "../shared/data/real/urban_back"   # photos and calibration relative to it
     photos = ["imgBack1.jpg", ["imgBack1.jpg", "imgBack5.jpg"]]  # a path: one photo; a list: a group
-    calibration = "calib_results_Fisheye2_toolboxdir.txt"          # OCamCalib calib_results.txt
+    calibration = "calib_results_Fisheye2_toolboxdir.txt"          # OCamCalib calib_results.txt (or
+                                   # none: the corners' refit is the reference)
     solvers = ["paper+manhattan"]
     camera = "urban_back"          # label (default: the calibration's folder name)
     calibration_fov = 180.0        # FOV the published lens is loaded with (covers 2 max_field_deg)
@@ -393,8 +394,9 @@ def _validate_real(path, s, reg):
     for k in ("dir", "calibration", "camera"):
         if k in s and (not isinstance(s[k], str) or not s[k]):
             raise UsageError(f"{path}: [{sec}] {k} must be a non-empty string, got {s[k]!r}")
-    if "calibration" not in s:
-        raise UsageError(f"{path}: [{sec}] needs a calibration (the published calib_results.txt)")
+    if "calibration" not in s and "corners" not in s:
+        raise UsageError(f"{path}: [{sec}] needs a calibration (the published calib_results.txt) or the "
+                         f"published board corners (corners, refitted as the reference)")
     photos = s.get("photos")
     if not isinstance(photos, list) or not photos:
         raise UsageError(f"{path}: [{sec}] photos must be a non-empty list (a path: one photo; a list of "
@@ -471,8 +473,9 @@ def expand(data: dict) -> list[dict]:
                           "calib_noise_px": float(co.get("calib_noise_px", 0.1))})
     for re_ in sections(data, "real"):
         root = re_.get("dir", ".")
-        calib = _real_path(root, re_["calibration"])
-        camera = re_.get("camera") or posixpath.basename(posixpath.dirname(calib)) or calib
+        calib = _real_path(root, re_["calibration"]) if re_.get("calibration") else None
+        first = calib or _real_path(root, re_["corners"])
+        camera = re_.get("camera") or posixpath.basename(posixpath.dirname(first)) or first
         for entry, solver in itertools.product(re_["photos"], _as_list(re_.get("solvers", ["paper+manhattan"]))):
             photos = [_real_path(root, p) for p in (entry if isinstance(entry, list) else [entry])]
             corners = {}
@@ -480,6 +483,8 @@ def expand(data: dict) -> list[dict]:
                 views = {_real_path(root, p): k for k, p in enumerate(re_["corner_photos"])}
                 corners = {"corners": _real_path(root, re_["corners"]),
                            "corner_views": [views.get(p) for p in photos]}
+                if calib is None:  # the refit is the reference, started at the first view's photo's circle
+                    corners["reference_photo"] = _real_path(root, re_["corner_photos"][0])
             tasks.append({"kind": "real", "camera": camera,
                           "photo": "+".join(posixpath.splitext(posixpath.basename(p))[0] for p in photos),
                           "photos": photos, "group": isinstance(entry, list), "calibration": calib,

@@ -51,7 +51,7 @@ import traceback
 import numpy as np
 
 from core import lens
-from core.errors import USER_ERRORS
+from core.errors import USER_ERRORS, UsageError
 from harness.runner.codeversion import code_version
 from harness.runner.store import config_hash
 from harness.runner.sweep import SweepCase, sweep_step
@@ -490,18 +490,35 @@ def _one_line(e) -> str:
 
 def task_real(cfg):
     base = {"n_photos": len(cfg["photos"]), "outcome": None, "exit_status": None, "reason": None, "flags": []}
-    missing = [p for p in [*cfg["photos"], cfg["calibration"]] if not os.path.isfile(repo_path(p))]
+    files = [*cfg["photos"], *[cfg[k] for k in ("calibration", "corners", "reference_photo") if cfg.get(k)]]
+    missing = [p for p in files if not os.path.isfile(repo_path(p))]
     if missing:
         return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
-    published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
+    if cfg.get("calibration"):
+        published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
+        ref = reference_lens(cfg, published) if cfg.get("corners") else None
+    else:  # no calibration published: the corners' refit is the reference
+        published = ref = reference_lens(cfg, reference_start(cfg))
     images = [pipeline.read_image(repo_path(p)) for p in cfg["photos"]]
     if SOLVERS[cfg["solver"]].input == "checkerboard views":
         rec = target_record(images, published, cfg["max_field_deg"], base)
     else:
         rec = photo_record(images, cfg["solver"], published, cfg["max_field_deg"], base)
-    if cfg.get("corners") and rec.get("recovered_lens"):
-        rec.update(corner_scores(cfg, lens.from_dict(rec["recovered_lens"]), published))
+    rec["reference"] = "published calibration" if cfg.get("calibration") else "the published corners' refit"
+    if ref is not None and rec.get("recovered_lens"):
+        rec.update(corner_scores(cfg, lens.from_dict(rec["recovered_lens"]), published, ref))
     return rec
+
+
+def reference_start(cfg):
+    """Where the refit of a camera without a published calibration starts: the OCamCalib member (the family
+    OCamCalib fits) whose ``calibration_fov`` cone fills the image circle of ``reference_photo``."""
+    im = pipeline.read_image(repo_path(cfg["reference_photo"]))
+    c = circle.image_circle(im)
+    h, w = im.shape[:2]
+    if not c.confident:
+        raise UsageError(f"{cfg['reference_photo']}: no image circle to start the corners' refit at ({c.reason})")
+    return lens.MODELS["ocamcalib"].preset((w, h), cfg["calibration_fov"], (c.cx, c.cy), R=c.R)
 
 
 def _file_digest(path) -> str:
@@ -520,11 +537,10 @@ def reference_lens(cfg, published):
     return lens.from_dict(fit["lens"])
 
 
-def corner_scores(cfg, est, published):
-    """A lens scored on the camera's published corners: against their refit (``mean_ref_px``,
+def corner_scores(cfg, est, published, ref):
+    """A lens scored on the camera's published corners: against their refit ``ref`` (``mean_ref_px``,
     ``p95_ref_px``, :func:`metrics.accuracy.published_score`) and as the RMS reprojection error of the
     photos' own corners, each board's pose fitted (``board_rms_px``; the published lens's beside it)."""
-    ref = reference_lens(cfg, published)
     s = accuracy.published_score(ref, est, max_field_deg=cfg["max_field_deg"])
     views = reference.read_corners(repo_path(cfg["corners"]))
     mine = [views[i] for i in cfg.get("corner_views") or [] if i is not None and i < len(views)]
@@ -541,8 +557,9 @@ def corner_scores(cfg, est, published):
 def target_record(images, published, max_field_deg, base):
     """OpenCV's target-based calibration on the photos' detected boards
     (:func:`solvers.opencv_baseline.calibrate_photos`), scored as :func:`photo_record` scores the line
-    pipeline's lens: the figure a user of the camera would otherwise get.  It states no uncertainty and
-    raises no flags (``target_based``: not counted in the coverage); too few boards is an exit 2."""
+    pipeline's lens: the figure a user of the camera would otherwise get.  It states no uncertainty
+    (``target_based``: not counted in the coverage); too few boards is an exit 2, a lens valid over less
+    than the field (its polynomial turns back) is flagged with the share of the disc it was scored on."""
     base = {**base, "target_based": True}
     t0 = time.perf_counter()
     try:
@@ -555,7 +572,11 @@ def target_record(images, published, max_field_deg, base):
         return {**base, "outcome": "error", "exit_status": 2, "reason": _one_line(diag.get("reason") or "no lens"),
                 "calibrate_s": secs}
     score = accuracy.published_score(published, est, max_field_deg=max_field_deg)
-    return {**base, "outcome": "ok", "exit_status": 0, "reason": None, "chosen_solver": "opencv_checker",
+    # a polynomial that turns back inside the field is cut there (build_lens): scored where it maps
+    short = None if diag.get("converged") else (f"{diag.get('reason') or 'not converged'}; scored on "
+                                                f"{100 * score['coverage_pub']:.0f} % of the disc")
+    return {**base, "outcome": "flagged" if short else "ok", "exit_status": 3 if short else 0, "reason": short,
+            "flags": [short] if short else [], "chosen_solver": "opencv_checker",
             "reprojection_rms_px": diag.get("reprojection_rms_px"), "n_views": diag.get("n_views"),
             "boards_per_photo": diag.get("boards_per_photo"), "calibrate_s": secs,
             "published_principal_point": list(published.principal_point), **score,
