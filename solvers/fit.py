@@ -443,9 +443,10 @@ class _Problem:
         S = scatter(rays * np.sqrt(self.w[pk.idx])[:, None], pk.idx, C)
         wS, VS = np.linalg.eigh(S)
         poles = VS[:, :, 0]
-        if tangents:
-            dS = scatter_tangent(rays, dR, self.w, self._starts)
-            dpoles = eigvec_tangent(wS, VS, dS)
+        if tangents:  # the rays depend on the lens's columns alone: the scatters' and free poles' tangents
+            k, T = self.nm + self.nc, dR.shape[-1]  # are computed on those and zero on the structures' columns
+            dS = _zero_columns(scatter_tangent(rays, dR[..., :k], self.w, self._starts), T)
+            dpoles = _zero_columns(eigvec_tangent(wS, VS, dS[..., :k]), T)
         if self.hard:
             d, dd = self.directions(x, True) if tangents else (self.directions(x), None)
             con = np.isin(self.fam, list(d))
@@ -598,6 +599,12 @@ def least_squares_exact(fun_jac, x0, bounds, tol, max_nfev):
                         ftol=tol, xtol=tol, gtol=tol, max_nfev=max_nfev, bounds=bounds)
     sol.fun, sol.jac = at(sol.x)[:2]
     return sol
+
+
+def _zero_columns(a, T):
+    """``a`` with zero columns appended along its last axis up to ``T``."""
+    k = a.shape[-1]
+    return a if k == T else np.concatenate([a, np.zeros(a.shape[:-1] + (T - k,))], axis=-1)
 
 
 def compress(f, J, rel_floor=1e-15):
