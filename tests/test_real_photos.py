@@ -193,11 +193,13 @@ def test_the_default_suite_has_the_real_cases():
     ts = [t for t in expand(load_suite("default")) if t["kind"] == "real"]
     urban = [f"imgBack{k}" for k in range(1, 12)]
     three, eleven = "imgBack1+imgBack5+imgBack9", "+".join(urban)
-    # every urban photo and the three of the earlier issues by the command's default (auto) and by the
-    # target-based baseline a user of the camera would otherwise run; the three by the paper's solver;
-    # the camera's whole calibration set as one group; Ladybug1 by auto and the paper's solver
-    expected = ([(p, s) for p in [*urban, three] for s in ("auto", "opencv_checker")]
-                + [(p, "paper+manhattan") for p in ["imgBack1", "imgBack5", "imgBack9", three]]
+    # every urban photo and the three of the earlier issues by the command's default (auto); by the
+    # target-based baseline a user of the camera would otherwise run, one photo (it needs three boards)
+    # and the three; those of the earlier issues by the paper's solver; the camera's whole calibration
+    # set as one group; the 190 deg set; Ladybug1 by auto and the paper's solver
+    expected = ([(p, "auto") for p in [*urban, three]]
+                + [(p, s) for p in ["imgBack1", three] for s in ("opencv_checker", "paper+manhattan")]
+                + [(p, "paper+manhattan") for p in ["imgBack5", "imgBack9"]]
                 + [(eleven, "auto"), (eleven, "opencv_checker")]
                 + [(f"Fisheye190deg{k}", "auto") for k in range(1, 9)]
                 + [("+".join(f"Fisheye190deg{k}" for k in range(1, 9)), "opencv_checker")]
