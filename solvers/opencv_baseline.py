@@ -5,7 +5,8 @@ Not a line-based solver: it takes views of a planar checkerboard, each a pair
 and in pixels.  The points come from rendered ``checker`` views via
 :func:`corners_from_images` (``cv2.findChessboardCornersSB``), or from the
 truth via :func:`synthetic_checker_views` (the true lens, board poses spread
-over the field, corners + Gaussian noise).
+over the field, corners + Gaussian noise); on photographs, :func:`calibrate_photos`
+takes the boards the line pipeline's own detector finds.
 
 ``cv2.fisheye`` works on ``x/z`` and so only with rays in front of the camera
 (theta < 90 deg); views with any corner beyond ``max_theta_deg`` (default
