@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 
 from core.geometry import cross, valley_map
+from core.lens.base import tangent_basis
 
 #: minimal inner-corner pattern sizes tried (``CALIB_CB_LARGER`` lets a detection grow past them)
 DETECT_SIZES = ((9, 6), (7, 5), (5, 4))
@@ -197,14 +198,6 @@ def detect_boards(image, group=0, sizes=DETECT_SIZES, min_corners=MIN_CORNERS, a
 
 # -- the planar-grid residual --------------------------------------------------------------
 
-def _tangent_basis(r):
-    """Two unit vectors orthogonal to each ray (rows of ``r``) and to each other."""
-    a = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
-    e1 = cross(r, a)
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    return e1, cross(r, e1)
-
-
 def _rotvec(w):
     """Rotation matrix of the rotation vector ``w`` (Rodrigues)."""
     th = float(np.linalg.norm(w))
@@ -222,7 +215,7 @@ def _dlt_pose(rays, ij):
     T = np.array([[1 / s, 0, -m[0] / s], [0, 1 / s, -m[1] / s], [0, 0, 1]])
     xn = x @ T.T
     A = np.zeros((2 * len(x), 9))
-    e1, e2 = _tangent_basis(rays)
+    e1, e2 = np.moveaxis(tangent_basis(rays), 2, 0)
     for k, e in enumerate((e1, e2)):  # e . (H x) = 0 for both tangent directions
         A[k::2] = (e[:, :, None] * xn[:, None, :]).reshape(len(x), 9)
     H = np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3) @ T  # the null vector (9 x 9: cheaper than A's SVD)
@@ -253,7 +246,7 @@ def fit_pose(rays, ij, scale, iters=30, start=None):
     R, t, residual (n, 2) px
     """
     X = np.column_stack([ij, np.zeros(len(ij))])
-    e1, e2 = _tangent_basis(rays)
+    e1, e2 = np.moveaxis(tangent_basis(rays), 2, 0)
     E = np.stack([e1, e2], 1)  # (n, 2, 3)
     w = 1.0 / scale
 
@@ -427,7 +420,7 @@ def _eliminated_tangent(ij, rays, s, pose, pixel, tangents):
     R, t = pose
     p = np.column_stack([ij, np.zeros(n)]) @ R.T + t
     rp = np.einsum("ni,ni->n", r, p)
-    e1, e2 = _tangent_basis(r)
+    e1, e2 = np.moveaxis(tangent_basis(r), 2, 0)  # its helper axis is ax below
     ax = np.where(np.abs(r[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
     nc = np.linalg.norm(cross(r, ax), axis=1)
     dc = _cross_t(d0, ax[:, :, None])

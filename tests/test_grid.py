@@ -4,6 +4,7 @@ import numpy as np
 
 from core import lens
 from core.geometry import euler_rotation
+from core.lens.base import tangent_basis
 from metrics.accuracy import angular_error
 from solvers import pipeline
 from solvers.grid import Board, board_residuals, detect_boards
@@ -161,8 +162,7 @@ def test_the_pose_hessian_is_the_sum_of_squares_second_derivative():
     R, t, _ = G.fit_pose(rays, ij, scale)
     R, t = G._rotvec(np.array([0.02, -0.01, 0.03])) @ R, t + np.array([0.01, -0.02, 0.05])
     X, w = np.column_stack([ij, np.zeros(len(ij))]), 1.0 / scale
-    e1, e2 = G._tangent_basis(rays)
-    E = np.stack([e1, e2], 1)
+    E = np.swapaxes(tangent_basis(rays), 1, 2)   # (n, 2, 3): the rows the fit projects on
 
     def half_cost(step):
         p = X @ (G._rotvec(step[:3]) @ R).T + t + step[3:]
