@@ -83,9 +83,14 @@ REAL_BLURB = ("Each photo (or group of one camera's photos) through the calibrat
 CORNER_METRICS = ("mean_ref_px", "board_rms_px", "board_rms_published_px")
 
 
+def corner_metrics(records) -> set:
+    """The :data:`CORNER_METRICS` some ``real`` record has."""
+    return {m for r in records if r.get("kind") == "real" for m in CORNER_METRICS if r.get(m) is not None}
+
+
 def real_table(records=()):
     """Columns and headers of the real-photographs table (the corner columns only where a record has them)."""
-    has = {m for r in records if r.get("kind") == "real" for m in CORNER_METRICS if r.get(m) is not None}
+    has = corner_metrics(records)
     metrics = [m for m in TABLES["real"] if m not in CORNER_METRICS or m in has]
     cols = [*tables.REAL_KEYS, *metrics, *tables.REAL_EXTRA]
     heads = ["camera", "photo", "solver", "status", *labels(metrics), "chosen", "curves", "families", "resid. ′"]
@@ -316,7 +321,7 @@ def summary_tables(records) -> list[dict]:
             out.append({"title": f"Correction with the {src} lens: {what}", "rows": cells,
                         "columns": ["method", *cols], "headers": ["method", *map(_scale_label, cols)]})
     metrics = ["circle_centre_err_px", "mean_pub_arcmin", "p95_pub_arcmin", "mean_pub_px", "p95_pub_px",
-               "stated_2sigma_px", *[m for m in real_table(records)[0] if m == "mean_ref_px"]]
+               "stated_2sigma_px", *(["mean_ref_px"] if "mean_ref_px" in corner_metrics(records) else [])]
     rrows = tables.real_rows(records, metrics)
     if rrows:
         rrows = _clip_status(rrows, 60)

@@ -496,16 +496,16 @@ def task_real(cfg):
         return {**base, "outcome": "skipped", "reason": f"absent: {', '.join(missing)}"}
     if cfg.get("calibration"):
         published = lens.load_ocamcalib(repo_path(cfg["calibration"]), fov_deg=cfg["calibration_fov"])
-        ref = reference_lens(cfg, published) if cfg.get("corners") else None
     else:  # no calibration published: the corners' refit is the reference
-        published = ref = reference_lens(cfg, reference_start(cfg))
+        published = reference_lens(cfg, reference_start(cfg))
     images = [pipeline.read_image(repo_path(p)) for p in cfg["photos"]]
     if SOLVERS[cfg["solver"]].input == "checkerboard views":
         rec = target_record(images, published, cfg["max_field_deg"], base)
     else:
         rec = photo_record(images, cfg["solver"], published, cfg["max_field_deg"], base)
     rec["reference"] = "published calibration" if cfg.get("calibration") else "the published corners' refit"
-    if ref is not None and rec.get("recovered_lens"):
+    if cfg.get("corners") and rec.get("recovered_lens"):
+        ref = reference_lens(cfg, published) if cfg.get("calibration") else published
         rec.update(corner_scores(cfg, lens.from_dict(rec["recovered_lens"]), published, ref))
     return rec
 
